@@ -1,0 +1,1 @@
+"""Shared node plumbing for the kite winch packages (parameters, diagnostics, QoS, node main)."""

@@ -1,0 +1,1 @@
+"""Estimator, phase controller, MAVLink bridge, operator console, recorder and the kite command line."""

@@ -1,0 +1,1 @@
+"""Bring-up of the graph: profiles, processes, executables."""

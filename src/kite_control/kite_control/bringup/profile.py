@@ -1,0 +1,85 @@
+"""`kite up` profiles: which nodes a graph has, their parameters and the safe shutdown order."""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import Any, Dict, List
+
+from kite_common.yamlfile import ConfigError, load_yaml
+
+NODE_KEYS = {'name', 'package', 'executable', 'lifecycle', 'parameters', 'required'}
+TOP_KEYS = {'description', 'nodes', 'shutdown_order'}
+
+
+@dataclass
+class NodeSpec:
+    name: str
+    package: str
+    executable: str
+    lifecycle: bool = False
+    required: bool = True
+    parameters: Dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Profile:
+    path: str
+    description: str
+    nodes: List[NodeSpec]
+    shutdown_order: List[str]
+
+    def node(self, name: str) -> NodeSpec:
+        return next(n for n in self.nodes if n.name == name)
+
+    def has(self, name: str) -> bool:
+        return any(n.name == name for n in self.nodes)
+
+
+def profiles_dir() -> str:
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return os.path.join(get_package_share_directory('kite_control'), 'profiles')
+    except Exception:  # running from the source tree
+        return os.path.join(os.path.dirname(__file__), '..', '..', 'config', 'profiles')
+
+
+def resolve(name_or_path: str) -> str:
+    if os.path.exists(name_or_path):
+        return name_or_path
+    path = os.path.join(profiles_dir(), f'{name_or_path}.yaml')
+    if not os.path.exists(path):
+        known = sorted(f[:-5] for f in os.listdir(profiles_dir()) if f.endswith('.yaml'))
+        raise ConfigError(name_or_path, f'no such profile; known: {", ".join(known)}')
+    return path
+
+
+def load_profile(name_or_path: str) -> Profile:
+    doc = load_yaml(resolve(name_or_path))
+    doc.check_keys(doc.data, TOP_KEYS)
+    raw_nodes = doc.data.get('nodes')
+    if not isinstance(raw_nodes, list) or not raw_nodes:
+        raise doc.error('nodes', 'must be a non-empty list of nodes')
+    nodes = []
+    for i, raw in enumerate(raw_nodes):
+        key = f'nodes.{i}'
+        if not isinstance(raw, dict):
+            raise doc.error(key, 'each node must be a mapping with name, package, executable')
+        doc.check_keys(raw, NODE_KEYS, key + '.')
+        for must in ('name', 'package', 'executable'):
+            if not isinstance(raw.get(must), str) or not raw[must]:
+                raise doc.error(f'{key}.{must}' if must in raw else key, f"'{must}' must be a non-empty string")
+        params = raw.get('parameters') or {}
+        if not isinstance(params, dict):
+            raise doc.error(f'{key}.parameters', 'must be a mapping of parameter names to values')
+        nodes.append(NodeSpec(raw['name'], raw['package'], raw['executable'], bool(raw.get('lifecycle', False)),
+                              bool(raw.get('required', True)), dict(params)))
+    names = [n.name for n in nodes]
+    if len(set(names)) != len(names):
+        raise doc.error('nodes', f'node names must be unique: {names}')
+    order = doc.data.get('shutdown_order') or []
+    for i, name in enumerate(order):
+        if name not in names:
+            raise doc.error(f'shutdown_order.{i}', f"'{name}' is not a node of this profile")
+    # Nodes not named in shutdown_order stop after the named ones, in reverse start order.
+    order = list(order) + [n for n in reversed(names) if n not in order]
+    return Profile(doc.path, str(doc.data.get('description', '')), nodes, order)

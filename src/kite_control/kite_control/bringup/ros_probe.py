@@ -1,0 +1,51 @@
+"""The ROS side of `kite up`: see nodes on the graph, drive lifecycle transitions, make the graph safe."""
+from __future__ import annotations
+
+import time
+from typing import Iterable, List
+
+import rclpy
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+
+class GraphProbe:
+    def __init__(self, name: str = 'kite_up'):
+        if not rclpy.ok():
+            # kite up handles SIGINT/SIGTERM itself, to stop the nodes in the safe order.
+            rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+        self.node = Node(name)
+
+    def node_names(self) -> List[str]:
+        return [n for n, _ns in self.node.get_node_names_and_namespaces()]
+
+    def wait_for_nodes(self, names: Iterable[str], timeout_s: float) -> List[str]:
+        """Wait until every name is on the graph; return those still missing at the deadline."""
+        wanted = set(names)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            rclpy.spin_once(self.node, timeout_sec=0.05)
+            missing = sorted(wanted - set(self.node_names()))
+            if not missing or time.monotonic() > deadline:
+                return missing
+
+    def lifecycle(self, node_name: str, transition_id: int, timeout_s: float = 10.0) -> bool:
+        client = self.node.create_client(ChangeState, f'/{node_name}/change_state')
+        try:
+            if not client.wait_for_service(timeout_sec=timeout_s):
+                return False
+            future = client.call_async(ChangeState.Request(transition=Transition(id=transition_id)))
+            rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout_s)
+            return bool(future.done() and future.result() and future.result().success)
+        finally:
+            self.node.destroy_client(client)
+
+    def configure_and_activate(self, node_name: str, timeout_s: float = 15.0) -> bool:
+        return (self.lifecycle(node_name, Transition.TRANSITION_CONFIGURE, timeout_s)
+                and self.lifecycle(node_name, Transition.TRANSITION_ACTIVATE, timeout_s))
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        rclpy.try_shutdown()

@@ -1,0 +1,40 @@
+"""`kite`: the field engineer's command. Each subcommand lives in its own module of this package."""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# subcommand -> module with add_arguments(parser) and run(args) -> int
+SUBCOMMANDS = {
+    'run': ('kite_control.cli.run', 'run one node executable, as `ros2 run PACKAGE EXECUTABLE`'),
+    'nodes': ('kite_control.cli.run', 'list the node executables'),
+    'up': ('kite_control.cli.up', 'bring up the whole graph of a profile (sim or field)'),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog='kite', description=(
+        'Ground station of the tethered-glider winch: run nodes, bring up the graph, '
+        'simulate headless, record, replay and report.'))
+    sub = parser.add_subparsers(dest='command', metavar='COMMAND')
+    for name, (module, help_text) in SUBCOMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        mod = importlib.import_module(module)
+        getattr(mod, f'add_{name}_arguments', getattr(mod, 'add_arguments', lambda _p: None))(p)
+        p.set_defaults(_module=mod, _name=name)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not args.command:
+        parser.print_help()
+        return 0
+    run = getattr(args._module, f'run_{args._name}', getattr(args._module, 'run', None))
+    return int(run(args) or 0)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,32 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'kite_control'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/profiles', glob('config/profiles/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Kite winch team',
+    maintainer_email='winch-team@kite-winch.example.org',
+    description='Estimator, phase controller, MAVLink bridge, operator console, recorder and the kite command line.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'estimator = kite_control.nodes.estimator_node:main',
+            'controller = kite_control.nodes.controller_node:main',
+            'mavlink_bridge = kite_control.nodes.bridge_node:main',
+            'console = kite_control.nodes.console_node:main',
+            'recorder = kite_control.nodes.recorder_node:main',
+            'kite = kite_control.cli.main:main',
+        ],
+    },
+)

@@ -1,0 +1,24 @@
+from setuptools import find_packages, setup
+
+package_name = 'kite_sim'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Kite winch team',
+    maintainer_email='winch-team@kite-winch.example.org',
+    description='Simulator of the winch, tether, glider, autopilot (MAVLink), wind and Phidget sensors: the plant that stands in for the hardware.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'sim = kite_sim.nodes.sim_node:main',
+        ],
+    },
+)
