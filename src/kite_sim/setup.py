@@ -14,7 +14,7 @@ setup(
     zip_safe=True,
     maintainer='Kite winch team',
     maintainer_email='winch-team@kite-winch.example.org',
-    description='Simulator of the winch, tether, glider, autopilot (MAVLink), wind and Phidget sensors: the plant that stands in for the hardware.',
+    description='The plant that stands in for the hardware: winch, tether, glider, autopilot, wind, sensors.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

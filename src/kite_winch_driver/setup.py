@@ -14,7 +14,7 @@ setup(
     zip_safe=True,
     maintainer='Kite winch team',
     maintainer_email='winch-team@kite-winch.example.org',
-    description='The hardware boundary: a lifecycle node with Phidget and sim backends, voltage-to-pulse conversion and the last line of safety.',
+    description='The hardware boundary: lifecycle driver, Phidget and sim backends, the last line of safety.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

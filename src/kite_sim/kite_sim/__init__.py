@@ -1,1 +1,1 @@
-"""Simulator of the winch, tether, glider, autopilot (MAVLink), wind and Phidget sensors: the plant that stands in for the hardware."""
+"""The plant that stands in for the hardware: winch, tether, glider, autopilot, wind, Phidget sensors."""

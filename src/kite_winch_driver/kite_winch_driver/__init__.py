@@ -1,1 +1,1 @@
-"""The hardware boundary: a lifecycle node with Phidget and sim backends, voltage-to-pulse conversion and the last line of safety."""
+"""The hardware boundary: lifecycle driver, Phidget and sim backends, the last line of safety."""
