@@ -5,6 +5,9 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
+# One set-up at a time (parallel shells, CI): the second waits for the first.
+exec 9>"${TMPDIR:-/tmp}/kite-setup-$(echo "$ROOT" | sha256sum | cut -c1-8).lock"
+flock 9
 VENV="$ROOT/.venv"
 say() { printf '[setup] %s\n' "$*"; }
 t0=$(date +%s)
