@@ -1,0 +1,1 @@
+"""State estimation of the winch: the thesis's lag filters and a Kalman filter (plain Python)."""
