@@ -10,6 +10,10 @@ SUBCOMMANDS = {
     'run': ('kite_control.cli.run', 'run one node executable, as `ros2 run PACKAGE EXECUTABLE`'),
     'nodes': ('kite_control.cli.run', 'list the node executables'),
     'up': ('kite_control.cli.up', 'bring up the whole graph of a profile (sim or field)'),
+    'sim': ('kite_control.cli.sim', 'headless batch simulation of a scenario (sim, estimator, controller)'),
+    'replay': ('kite_control.cli.replay', 'publish a recorded bag again with its timing'),
+    'report': ('kite_control.cli.report', 'plots and summary of a recorded bag'),
+    'identify': ('kite_control.cli.identify', "the winch's parameters from a recorded test"),
 }
 
 
@@ -20,7 +24,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
     for name, (module, help_text) in SUBCOMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
-        mod = importlib.import_module(module)
+        try:
+            mod = importlib.import_module(module)
+        except ModuleNotFoundError as exc:
+            if exc.name != module:
+                raise
+            p.set_defaults(_module=None, _name=name)
+            continue
         getattr(mod, f'add_{name}_arguments', getattr(mod, 'add_arguments', lambda _p: None))(p)
         p.set_defaults(_module=mod, _name=name)
     return parser
@@ -32,6 +42,9 @@ def main(argv=None) -> int:
     if not args.command:
         parser.print_help()
         return 0
+    if args._module is None:
+        print(f'kite {args._name}: not built yet in this version', file=sys.stderr)
+        return 2
     run = getattr(args._module, f'run_{args._name}', getattr(args._module, 'run', None))
     return int(run(args) or 0)
 
