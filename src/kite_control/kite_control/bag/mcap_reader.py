@@ -1,0 +1,208 @@
+"""Read rosbag2 MCAP bags: a single .mcap file or a bag folder (metadata.yaml and rotated files).
+
+Records are read in file order with chunk CRCs checked, so a file cut short by a crash (no
+summary, a partial last record) yields every message up to the last whole chunk and reports
+`truncated`. Missing, empty and foreign files raise BagError saying which and why.
+"""
+from __future__ import annotations
+
+import os
+import re
+import struct
+from typing import Dict, Iterable, Iterator, List, Optional
+
+import yaml
+from mcap.exceptions import McapError
+from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+
+from kite_control.bag.storage import EXTENSION, BagError, BagMessage, TopicInfo
+
+MAGIC = b'\x89MCAP0\r\n'
+# What a cut-off or damaged file raises inside the mcap library (zstd/lz4 errors are ValueError-like).
+_READ_ERRORS = (McapError, struct.error, ValueError, RuntimeError, EOFError, KeyError)
+
+
+def _check_file(path: str) -> None:
+    if not os.path.exists(path):
+        raise BagError(f'{path}: no such file or folder')
+    if os.path.isdir(path):
+        raise BagError(f'{path}: is a folder, not an MCAP file')
+    size = os.path.getsize(path)
+    if size == 0:
+        raise BagError(f'{path}: file is empty (0 bytes): nothing was recorded')
+    with open(path, 'rb') as f:
+        head = f.read(len(MAGIC))
+    if head != MAGIC:
+        raise BagError(f'{path}: not an MCAP file (starts with {head[:8]!r}, expected the MCAP magic)')
+
+
+class McapFileReader:
+    """One MCAP file of a ros2 bag."""
+
+    def __init__(self, path: str):
+        _check_file(path)
+        self.path = path
+        self.truncated = False
+        self.problems: List[str] = []
+        self.metadata: Dict[str, Dict[str, str]] = {}
+        self._topics: Optional[List[TopicInfo]] = None
+        self._check_profile()
+
+    def _check_profile(self) -> None:
+        with open(self.path, 'rb') as f:
+            try:
+                header = next(iter(StreamReader(f, record_size_limit=1 << 20).records))
+            except (StopIteration, *_READ_ERRORS) as exc:
+                raise BagError(f'{self.path}: MCAP header unreadable: {exc or "file ends inside it"}') from None
+        if not isinstance(header, Header):
+            raise BagError(f'{self.path}: MCAP file does not start with a header record')
+        if header.profile != 'ros2':
+            raise BagError(f"{self.path}: MCAP profile is '{header.profile}', not 'ros2': not a ROS 2 bag")
+        self.library = header.library
+
+    def _records(self) -> Iterator[object]:
+        """Every readable record in file order; stops at the first unreadable byte and says why."""
+        self.truncated, self.problems, footer_seen = False, [], False
+        with open(self.path, 'rb') as f:
+            reader = StreamReader(f, validate_crcs=True)
+            try:
+                for record in reader.records:
+                    if isinstance(record, Footer):
+                        footer_seen = True
+                    yield record
+            except _READ_ERRORS as exc:
+                where = f.tell()
+                self.truncated = not footer_seen
+                what = 'ends early (no summary: recorder killed?)' if self.truncated else 'is damaged'
+                self.problems.append(f'{self.path}: {what} near byte {where} of {os.path.getsize(self.path)}: '
+                                     f'{type(exc).__name__}: {exc}; read what came before')
+
+    def messages(self, topics: Optional[Iterable[str]] = None) -> Iterator[BagMessage]:
+        wanted = set(topics) if topics else None
+        schemas: Dict[int, Schema] = {}
+        channels: Dict[int, Channel] = {}
+        skipped: set = set()
+        for record in self._records():
+            if isinstance(record, Schema):
+                schemas[record.id] = record
+            elif isinstance(record, Channel):
+                schema = schemas.get(record.schema_id)
+                reason = self._unusable(record, schema)
+                if reason:
+                    if record.id not in skipped:
+                        self.problems.append(f"{self.path}: channel '{record.topic}' skipped: {reason}")
+                    skipped.add(record.id)
+                    continue
+                channels[record.id] = record
+            elif isinstance(record, Message):
+                ch = channels.get(record.channel_id)
+                if ch is None or (wanted is not None and ch.topic not in wanted):
+                    continue
+                yield BagMessage(ch.topic, schemas[ch.schema_id].name, record.data, record.log_time,
+                                 record.publish_time, record.sequence)
+            elif isinstance(record, Metadata):
+                self.metadata[record.name] = dict(record.metadata)
+
+    @staticmethod
+    def _unusable(channel: Channel, schema: Optional[Schema]) -> str:
+        if schema is None:
+            return f'no schema {channel.schema_id}'
+        if schema.encoding != 'ros2msg':
+            return f"schema encoding '{schema.encoding}', expected 'ros2msg'"
+        if channel.message_encoding != 'cdr':
+            return f"message encoding '{channel.message_encoding}', expected 'cdr'"
+        return ''
+
+    def topics(self) -> List[TopicInfo]:
+        if self._topics is None:
+            counts: Dict[str, int] = {}
+            info: Dict[str, TopicInfo] = {}
+            schemas: Dict[int, Schema] = {}
+            channel_topic: Dict[int, str] = {}
+            for record in self._records():
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel) and record.schema_id in schemas and record.topic not in info:
+                    info[record.topic] = TopicInfo(record.topic, schemas[record.schema_id].name,
+                                                   record.message_encoding,
+                                                   record.metadata.get('offered_qos_profiles', ''))
+                    counts.setdefault(record.topic, 0)
+                    channel_topic[record.id] = record.topic
+                elif isinstance(record, Message):
+                    topic = channel_topic.get(record.channel_id)
+                    if topic:
+                        counts[topic] += 1
+                elif isinstance(record, Metadata):
+                    self.metadata[record.name] = dict(record.metadata)
+            self._topics = [TopicInfo(t.name, t.type, t.serialization_format, t.offered_qos_profiles,
+                                      counts[t.name]) for t in info.values()]
+        return self._topics
+
+    def schemas(self) -> Dict[str, str]:
+        """type name -> ros2msg text, as stored in this file."""
+        return {r.name: r.data.decode() for r in self._records() if isinstance(r, Schema)}
+
+
+def _index(name: str) -> int:
+    m = re.search(r'_(\d+)\.mcap$', name)
+    return int(m.group(1)) if m else 0
+
+
+class BagReader:
+    """A bag: a folder of rotated MCAP files (in order) or one MCAP file."""
+
+    def __init__(self, path: str):
+        if not os.path.exists(path):
+            raise BagError(f'{path}: no such file or folder')
+        self.path = path
+        if os.path.isdir(path):
+            names = self._folder_files(path)
+            self.files = [McapFileReader(os.path.join(path, n)) for n in names]
+        else:
+            self.files = [McapFileReader(path)]
+
+    @staticmethod
+    def _folder_files(path: str) -> List[str]:
+        meta = os.path.join(path, 'metadata.yaml')
+        names: List[str] = []
+        if os.path.exists(meta):
+            try:
+                with open(meta, encoding='utf-8') as f:
+                    info = (yaml.safe_load(f) or {}).get('rosbag2_bagfile_information', {})
+                names = [p for p in info.get('relative_file_paths', [])
+                         if os.path.exists(os.path.join(path, p))]
+            except (yaml.YAMLError, AttributeError, OSError):
+                names = []
+        # files metadata.yaml does not list yet (the recorder died before finishing them) come after
+        extra = sorted((n for n in os.listdir(path) if n.endswith(EXTENSION) and n not in names), key=_index)
+        names += extra
+        if not names:
+            raise BagError(f'{path}: bag folder holds no {EXTENSION} files')
+        return names
+
+    @property
+    def truncated(self) -> bool:
+        return any(f.truncated for f in self.files)
+
+    @property
+    def problems(self) -> List[str]:
+        return [p for f in self.files for p in f.problems]
+
+    def topics(self) -> List[TopicInfo]:
+        merged: Dict[str, TopicInfo] = {}
+        for f in self.files:
+            for t in f.topics():
+                old = merged.get(t.name)
+                count = t.message_count + (old.message_count if old else 0)
+                merged[t.name] = TopicInfo(t.name, t.type, t.serialization_format, t.offered_qos_profiles, count)
+        return list(merged.values())
+
+    def messages(self, topics: Optional[Iterable[str]] = None) -> Iterator[BagMessage]:
+        topics = list(topics) if topics else None
+        for f in self.files:
+            yield from f.messages(topics)
+
+
+def open_bag(path: str) -> BagReader:
+    return BagReader(path)
