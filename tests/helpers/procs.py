@@ -17,11 +17,11 @@ def executable(package: str, name: str) -> str:
 
 
 class Proc:
-    def __init__(self, cmd: List[str], env: Optional[dict] = None, name: str = ''):
+    def __init__(self, cmd: List[str], env: Optional[dict] = None, name: str = '', cwd: Optional[str] = None):
         self.name = name or os.path.basename(cmd[0])
         self.log = tempfile.NamedTemporaryFile(prefix=f'kite-test-{self.name}-', suffix='.log', delete=False)
         self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                     env=dict(os.environ, **(env or {})), start_new_session=True)
+                                     env=dict(os.environ, **(env or {})), start_new_session=True, cwd=cwd)
 
     @property
     def pid(self) -> int:

@@ -1,0 +1,51 @@
+"""Each installed node executable comes up on the ROS graph and exits 0 within 5 s of SIGINT."""
+import os
+import signal
+import tempfile
+
+import pytest
+from ament_index_python.packages import get_package_prefix
+
+from helpers.procs import Proc, wait_for
+from helpers.ros import Watcher
+
+pytestmark = pytest.mark.integration
+
+# Every node of the design card, by package; `kite` (the CLI) is installed beside them but is no node.
+NODES = [('kite_sim', 'sim'), ('kite_winch_driver', 'winch_driver'), ('kite_control', 'estimator'),
+         ('kite_control', 'controller'), ('kite_control', 'mavlink_bridge'), ('kite_control', 'console'),
+         ('kite_control', 'recorder')]
+
+
+def test_every_installed_executable_is_a_known_node():
+    found = set()
+    for package in {p for p, _ in NODES}:
+        folder = os.path.join(get_package_prefix(package), 'lib', package)
+        found |= {(package, f) for f in os.listdir(folder) if f != 'kite'}
+    assert found == set(NODES)
+
+
+@pytest.fixture(scope='module')
+def watcher():
+    w = Watcher('exe_test_watcher')
+    yield w
+    w.close()
+
+
+@pytest.mark.parametrize('package,exe', NODES)
+def test_node_starts_and_stops_on_sigint(watcher, package, exe):
+    path = os.path.join(get_package_prefix(package), 'lib', package, exe)
+    assert os.access(path, os.X_OK), path
+    name = f'bt_{exe}_{os.getpid()}'
+    with tempfile.TemporaryDirectory() as cwd:  # a recorder writes its bag here, not in the repo
+        proc = Proc([path, '--ros-args', '-r', f'__node:={name}'], name=exe, cwd=cwd)
+        try:
+            assert watcher.wait_for_node(name, 30), f'{exe} not on the graph:\n{proc.output()}'
+            assert proc.alive(), proc.output()
+            proc.signal(signal.SIGINT)
+            rc = proc.wait(5.0)
+            assert rc == 0, f'{exe} exit {rc} after SIGINT:\n{proc.output()}'
+        finally:
+            if proc.alive():
+                proc.stop(1)
+    assert wait_for(lambda: name not in [n for n, _ in watcher.node.get_node_names_and_namespaces()], 10)
