@@ -1,10 +1,151 @@
-"""The recorder node (minimal: comes up, reports on /diagnostics, exits cleanly)."""
+"""The recorder: every topic (or a list) through raw subscriptions into a rosbag2-compatible MCAP bag.
+
+New topics are picked up while running (graph polled every discovery_period_s). SIGINT/SIGTERM
+finish the bag (summary, metadata.yaml); a SIGKILL loses at most about flush_period_s of data.
+The bag's folder, file, size and message count are on /diagnostics.
+"""
+from __future__ import annotations
+
+import os
+import time
+from typing import Dict
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from kite_common.main import run_node
-from kite_common.minimal import MinimalNode
+from kite_common.node_params import ParamTable
+from kite_common.params import ParamSpec
+from kite_control.bag.mcap_writer import BagWriter, qos_profile_dict, qos_yaml
+from kite_control.bag.msgdefs import cached_definition
+from kite_control.bag.qos import adapted_subscription, topic_list
+from kite_control.bag.storage import BagError, TopicInfo
+from kite_control.bag.types import message_class
+
+PARAMS = [
+    ParamSpec('output_dir', 'bags', 'folder in which each recording gets its own bag folder'),
+    ParamSpec('bag_name', '', "bag folder name ('' = kite_YYYYmmdd-HHMMSS)"),
+    ParamSpec('topics', '', "topics to record, separated by spaces or commas ('' = all topics)"),
+    ParamSpec('max_bag_size_mb', 0.0, 'start a new file at this size, MB (0: never)', 0.0, 1e6),
+    ParamSpec('max_bag_duration_s', 0.0, 'start a new file after this long, s (0: never)', 0.0, 1e6),
+    ParamSpec('flush_period_s', 0.5, 'write the open chunk at least this often: the most a crash loses, s',
+              0.05, 1.0),
+    ParamSpec('discovery_period_s', 0.5, 'how often the graph is checked for new topics, s', 0.1, 10.0),
+    ParamSpec('queue_depth', 1000, 'subscription queue depth per topic', 10, 100000),
+]
+
+_REL = {'reliable': ReliabilityPolicy.RELIABLE, 'best_effort': ReliabilityPolicy.BEST_EFFORT}
+_DUR = {'transient_local': DurabilityPolicy.TRANSIENT_LOCAL, 'volatile': DurabilityPolicy.VOLATILE}
+
+
+def _offered(info) -> dict:
+    q = info.qos_profile
+    return qos_profile_dict(history=q.history.name.lower(), depth=q.depth, reliability=q.reliability.name.lower(),
+                            durability=q.durability.name.lower(), liveliness=q.liveliness.name.lower())
+
+
+class Recorder(Node):
+    def __init__(self):
+        super().__init__('recorder')
+        self.params = ParamTable(self, PARAMS)
+        p = self.params
+        name = p['bag_name'] or time.strftime('kite_%Y%m%d-%H%M%S')
+        self.folder = os.path.abspath(os.path.join(p['output_dir'], name))
+        self.wanted = topic_list(p['topics'])
+        self.subs: Dict[str, object] = {}
+        self.skipped: Dict[str, str] = {}
+        self.error = ''
+        self.bag = None
+        try:
+            self.bag = BagWriter(self.folder, p['max_bag_size_mb'], p['max_bag_duration_s'],
+                                 flush_period_s=p['flush_period_s'])
+        except BagError as exc:
+            self.error = str(exc)
+            self.get_logger().error(f'cannot record: {exc}')
+        self.diagnostics = Diagnostics(self, self._report)
+        if self.bag is not None:
+            self.get_logger().info(f'recording {"all topics" if not self.wanted else ", ".join(self.wanted)} '
+                                   f'into {self.folder}')
+            self.create_timer(p['discovery_period_s'], self._discover)
+            self.create_timer(min(0.25, p['flush_period_s'] / 2), self._tick)
+            self._discover()
+
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subs or topic in self.skipped or (self.wanted and topic not in self.wanted):
+                continue
+            if len(types) != 1:
+                self._skip(topic, f'published with several types {types}')
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue  # only subscribers so far: come back when someone publishes
+            try:
+                cls = message_class(types[0])
+                msgdef = cached_definition(types[0])
+            except BagError as exc:
+                self._skip(topic, str(exc))
+                continue
+            offered = [_offered(i) for i in publishers]
+            sub_qos = adapted_subscription(offered)
+            self.bag.create_topic(TopicInfo(topic, types[0], 'cdr', qos_yaml(offered)), msgdef)
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self.params['queue_depth'],
+                             reliability=_REL[sub_qos['reliability']], durability=_DUR[sub_qos['durability']])
+            self.subs[topic] = self.create_subscription(
+                cls, topic, lambda data, topic=topic: self._on_message(topic, data), qos, raw=True)
+            self.get_logger().info(f'recording {topic} ({types[0]})')
+
+    def _skip(self, topic: str, why: str) -> None:
+        self.skipped[topic] = why
+        self.get_logger().warning(f'not recording {topic}: {why}')
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        if self.bag is None:
+            return
+        try:
+            self.bag.write(topic, data, time.time_ns())
+        except (OSError, BagError) as exc:  # disk full, folder gone: say so, keep the node up
+            self._fail(exc)
+
+    def _tick(self) -> None:
+        if self.bag is None:
+            return
+        try:
+            self.bag.tick()
+        except (OSError, BagError) as exc:
+            self._fail(exc)
+
+    def _fail(self, exc: Exception) -> None:
+        self.error = f'writing {self.folder} failed: {exc}'
+        self.get_logger().error(self.error)
+        self.bag = None
+        self.diagnostics.publish_now()
+
+    def _report(self):
+        if self.bag is None:
+            return ERROR, self.error or 'not recording', {'bag': self.folder}
+        values = {'bag': self.folder, 'file': os.path.basename(self.bag.current.path),
+                  'size_mb': f'{self.bag.size_bytes / 1e6:.3f}', 'messages': self.bag.message_count,
+                  'files': len(self.bag.finished_files) + 1, 'topics': len(self.subs)}
+        if self.skipped:
+            values['skipped'] = '; '.join(f'{t}: {w}' for t, w in self.skipped.items())
+            return WARN, f'recording {len(self.subs)} topics, {len(self.skipped)} skipped', values
+        return OK, f'recording {len(self.subs)} topics into {os.path.basename(self.folder)}', values
+
+    def before_exit(self) -> None:
+        if self.bag is not None:
+            try:
+                count = self.bag.message_count
+                self.bag.close()
+                print(f'recorder: bag finished: {self.folder} ({count} messages)', flush=True)
+            except (OSError, BagError) as exc:
+                self.get_logger().error(f'finishing {self.folder} failed: {exc}')
+            self.bag = None
 
 
 def main(args=None) -> int:
-    return run_node(lambda: MinimalNode('recorder', 'minimal node, capability not built yet'), args)
+    return run_node(Recorder, args)
 
 
 if __name__ == '__main__':
