@@ -1,0 +1,378 @@
+"""The driver's last line of safety: a pure state machine fed time, commands and sensor readings.
+
+It returns the two servo pulses (neutral 1500 us on any fault) and the fault bits of
+kite_interfaces/WinchSensors with a cause for each. Plain Python: the node calls it, the tests
+drive it with their own clock. Times are seconds on one monotonic clock.
+
+Latches and how they clear:
+- COMMAND_STALE and NOT_ARMED: a fresh WinchCommand with arm=true (the controller re-arms).
+- everything else (ESTOP and the hardware trips): rearm() (EStop service, rearm=true), only when
+  the cause is gone; the driver is then NOT_ARMED until the controller re-arms.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional, Tuple
+
+from kite_winch_driver.conversions import (
+    MAIN_LIMITS,
+    NEUTRAL_US,
+    STORAGE_LIMITS,
+    ChannelLimits,
+    OverdriveWindow,
+    current_from_1122_ratio,
+    limited_pulse,
+    slew,
+    voltage_from_1135,
+    voltage_from_pulse,
+)
+
+# Fault bits: the same values as kite_interfaces/WinchSensors FAULT_* (no msg import in the core).
+COMMAND_STALE = 1
+ESTOP = 2
+MAIN_OVERCURRENT = 4
+STORAGE_OVERSPEED = 8
+UNDERVOLTAGE = 16
+ENCODER_STALE = 32
+SENSOR_RANGE = 64
+DEVICE_DETACHED = 128
+NOT_ARMED = 256
+
+FAULT_NAMES = {COMMAND_STALE: 'COMMAND_STALE', ESTOP: 'ESTOP', MAIN_OVERCURRENT: 'MAIN_OVERCURRENT',
+               STORAGE_OVERSPEED: 'STORAGE_OVERSPEED', UNDERVOLTAGE: 'UNDERVOLTAGE',
+               ENCODER_STALE: 'ENCODER_STALE', SENSOR_RANGE: 'SENSOR_RANGE',
+               DEVICE_DETACHED: 'DEVICE_DETACHED', NOT_ARMED: 'NOT_ARMED'}
+_CONTROLLER_LATCHES = COMMAND_STALE | NOT_ARMED
+
+
+def fault_names(bits: int) -> List[str]:
+    return [name for bit, name in FAULT_NAMES.items() if bits & bit]
+
+
+@dataclass(frozen=True)
+class SafetySettings:
+    watchdog_s: float = 0.1                 # command older than this: neutral (diff_drive uses 0.5 s)
+    frame_s: float = 0.02                   # R/C servo frame (50 Hz)
+    main_peak_a: float = 29.0               # main motor peak current (DESIGN.md 4)
+    main_peak_hold_s: float = 0.02          # above peak this long trips (one noisy sample does not)
+    main_cont_a: float = 12.5               # main motor continuous current
+    main_i2t_limit_a2s: float = 6850.0      # integral of (i^2 - I_cont^2): 10 s at the peak current
+    storage_speed_limit_radps: float = 1850.0  # 1.5 x the 12 V motor's free speed (11,800 rpm)
+    storage_speed_hold_s: float = 0.1
+    storage_resistance_ohm: float = 0.4615  # for the back-emf speed estimate
+    storage_k_e_vs_per_rad: float = 0.0094
+    battery_min_v: float = 18.0             # 24 V lead acid: ~20 % sag at launch is allowed (Fig 10.32)
+    battery_hold_s: float = 2.0
+    battery_rearm_margin_v: float = 1.0
+    encoder_stale_s: float = 0.25           # no encoder event this long ...
+    encoder_stale_current_a: float = 3.0    # ... while |main current| is above this
+    sensor_timeout_s: float = 0.5           # no analog reading this long: the device went away
+    current_ratio_min: float = 0.02         # 1122 valid voltage ratio (rails mean an open or shorted sensor)
+    current_ratio_max: float = 0.98
+    battery_sensor_min_v: float = 0.05      # 1135 valid sensor volts
+    battery_sensor_max_v: float = 4.95
+    slew_us_per_s: float = 2500.0           # pulse slew limit in normal operation (not on a trip)
+    main_limits: ChannelLimits = MAIN_LIMITS
+    storage_limits: ChannelLimits = STORAGE_LIMITS
+    overdrive_max_s: float = 1.5            # launch overdrive of the storage drive (Figure 10.3: 1 s)
+    overdrive_cooldown_s: float = 5.0
+
+
+@dataclass
+class Readings:
+    """Latest sensor values in SI (and raw), as the driver publishes them."""
+    main_ratio: float = float('nan')
+    storage_ratio: float = float('nan')
+    battery_sensor_v: float = float('nan')
+    main_current_a: float = 0.0
+    storage_current_a: float = 0.0
+    battery_v: float = float('nan')
+    analog_time: Optional[float] = None
+    encoder_position: int = 0
+    encoder_event_time_s: float = 0.0
+    encoder_events: int = 0
+    encoder_time: Optional[float] = None
+    storage_speed_radps: float = 0.0
+    i2t_a2s: float = 0.0
+
+
+@dataclass
+class Outputs:
+    main_pulse_us: float = NEUTRAL_US
+    storage_pulse_us: float = NEUTRAL_US
+    main_applied_v: float = 0.0
+    storage_applied_v: float = 0.0
+    main_saturated: bool = False
+    storage_saturated: bool = False
+    engaged: bool = False
+    faults: int = 0
+    cause: str = ''
+
+
+@dataclass
+class _Command:
+    t: float
+    main_v: float
+    storage_v: float
+    sequence: int
+
+
+@dataclass
+class Safety:
+    settings: SafetySettings = field(default_factory=SafetySettings)
+
+    def __post_init__(self):
+        self.readings = Readings()
+        self.active = False
+        self.armed = False
+        self._latched = 0
+        self._causes: Dict[int, str] = {}
+        self._new: List[Tuple[int, str]] = []
+        self._log: List[str] = []
+        self._cmd: Optional[_Command] = None
+        self._out = Outputs()
+        self._t_frame: Optional[float] = None
+        self._t_active = 0.0
+        self._over_peak_since: Optional[float] = None
+        self._overspeed_since: Optional[float] = None
+        self._low_battery_since: Optional[float] = None
+        self._bad_sensors: Dict[str, str] = {}
+        self._detached: Dict[str, str] = {}
+        self.sequence_gaps = 0
+        self.window = OverdriveWindow(self.settings.overdrive_max_s, self.settings.overdrive_cooldown_s)
+
+    # ---- state ---------------------------------------------------------------------------
+    @property
+    def faults(self) -> int:
+        return self._latched | (0 if self.armed else NOT_ARMED)
+
+    @property
+    def cause(self) -> str:
+        """The causes of the latched faults, oldest first; or why the outputs are held."""
+        if self._latched:
+            return '; '.join(c for b, c in self._causes.items() if self._latched & b)
+        if not self.active:
+            return 'inactive: outputs neutral'
+        if not self.armed:
+            return self._causes.get(NOT_ARMED, 'not armed: waiting for a WinchCommand with arm=true')
+        return ''
+
+    def take_new_faults(self) -> List[Tuple[int, str]]:
+        """Faults latched since the last call, (bit, cause): publish them at once."""
+        new, self._new = self._new, []
+        return new
+
+    def take_log(self) -> List[str]:
+        log, self._log = self._log, []
+        return log
+
+    def _trip(self, bit: int, cause: str) -> None:
+        if not self._latched & bit:
+            self._latched |= bit
+            self._causes[bit] = cause
+            self._new.append((bit, cause))
+
+    # ---- lifecycle ---------------------------------------------------------------------
+    def activate(self, t: float) -> None:
+        """Outputs engaged at neutral; not armed until the controller arms."""
+        self.active, self.armed = True, False
+        self._t_active = t
+        self._t_frame = None
+        self._cmd = None
+        self.window.reset()
+        self._out = Outputs(engaged=True, faults=self.faults, cause=self.cause)
+
+    def deactivate(self) -> None:
+        self.active, self.armed = False, False
+        self._cmd = None
+
+    # ---- inputs ------------------------------------------------------------------------
+    def on_command(self, t: float, main_v: float, storage_v: float, arm: bool, sequence: int) -> Optional[str]:
+        """A WinchCommand; returns why it was refused, or None."""
+        if not (math.isfinite(main_v) and math.isfinite(storage_v)):
+            return f'refused command {sequence}: voltages must be numbers (main {main_v!r}, storage {storage_v!r})'
+        if self._cmd is not None and sequence != self._cmd.sequence + 1:
+            self.sequence_gaps += 1
+        self._cmd = _Command(t, main_v, storage_v, sequence)
+        if arm and self.active and not self.armed:
+            self.armed = True
+            self._latched &= ~COMMAND_STALE
+            self._causes.pop(COMMAND_STALE, None)
+            self._causes.pop(NOT_ARMED, None)
+            self._log.append(f'armed by command {sequence}')
+        return None
+
+    def on_encoder(self, t: float, position: int, event_time_s: float) -> None:
+        r = self.readings
+        r.encoder_position, r.encoder_event_time_s = int(position), event_time_s
+        r.encoder_events += 1
+        r.encoder_time = t
+
+    def on_analog(self, t: float, main_ratio: float, storage_ratio: float, battery_sensor_v: float) -> None:
+        s, r = self.settings, self.readings
+        r.main_ratio, r.storage_ratio, r.battery_sensor_v = main_ratio, storage_ratio, battery_sensor_v
+        dt = 0.0 if r.analog_time is None else min(max(t - r.analog_time, 0.0), 0.1)
+        r.analog_time = t
+        self._detached.pop('analog', None)
+        ok_main = self._range('main current sensor (1122) voltage ratio', main_ratio,
+                              s.current_ratio_min, s.current_ratio_max)
+        ok_storage = self._range('storage current sensor (1122) voltage ratio', storage_ratio,
+                                 s.current_ratio_min, s.current_ratio_max)
+        ok_batt = self._range('battery sensor (1135) volts', battery_sensor_v,
+                              s.battery_sensor_min_v, s.battery_sensor_max_v)
+        if ok_main:
+            r.main_current_a = current_from_1122_ratio(main_ratio)
+            self._check_main_current(t, dt)
+        if ok_storage:
+            r.storage_current_a = current_from_1122_ratio(storage_ratio)
+            self._check_storage_speed(t)
+        if ok_batt:
+            r.battery_v = voltage_from_1135(battery_sensor_v)
+            self._check_battery(t)
+
+    def _range(self, what: str, value: float, lo: float, hi: float) -> bool:
+        if math.isfinite(value) and lo <= value <= hi:
+            self._bad_sensors.pop(what, None)
+            return True
+        cause = f'{what} = {value!r} outside its valid range [{lo:g}, {hi:g}]'
+        self._bad_sensors[what] = cause
+        self._trip(SENSOR_RANGE, cause)
+        return False
+
+    def _check_main_current(self, t: float, dt: float) -> None:
+        s, r = self.settings, self.readings
+        i = abs(r.main_current_a)
+        if i > s.main_peak_a:
+            self._over_peak_since = t if self._over_peak_since is None else self._over_peak_since
+            if t - self._over_peak_since >= s.main_peak_hold_s:
+                self._trip(MAIN_OVERCURRENT, f'main current {r.main_current_a:.1f} A above the {s.main_peak_a:g} A '
+                                             f'peak for {t - self._over_peak_since:.3f} s')
+        else:
+            self._over_peak_since = None
+        # I^2 t against the continuous rating: the surplus heat accumulates, cooling below I_cont.
+        r.i2t_a2s = max(0.0, r.i2t_a2s + (i * i - s.main_cont_a ** 2) * dt)
+        if r.i2t_a2s > s.main_i2t_limit_a2s:
+            self._trip(MAIN_OVERCURRENT, f'main current I^2t {r.i2t_a2s:.0f} A^2s above {s.main_i2t_limit_a2s:g} A^2s '
+                                         f'(continuous rating {s.main_cont_a:g} A)')
+
+    def _check_storage_speed(self, t: float) -> None:
+        s, r = self.settings, self.readings
+        # back-emf estimate of the storage motor speed: omega = (V - R i) / K_e (eq 3.24, quasi-static)
+        r.storage_speed_radps = ((self._out.storage_applied_v - s.storage_resistance_ohm * r.storage_current_a)
+                                 / s.storage_k_e_vs_per_rad)
+        if abs(r.storage_speed_radps) > s.storage_speed_limit_radps and not self.window.open:
+            self._overspeed_since = t if self._overspeed_since is None else self._overspeed_since
+            if t - self._overspeed_since >= s.storage_speed_hold_s:
+                self._trip(STORAGE_OVERSPEED, f'storage motor speed {r.storage_speed_radps:.0f} rad/s (back-emf '
+                                              f'estimate) above {s.storage_speed_limit_radps:g} rad/s')
+        else:
+            self._overspeed_since = None
+
+    def _check_battery(self, t: float) -> None:
+        s, r = self.settings, self.readings
+        if r.battery_v < s.battery_min_v:
+            self._low_battery_since = t if self._low_battery_since is None else self._low_battery_since
+            if t - self._low_battery_since >= s.battery_hold_s:
+                self._trip(UNDERVOLTAGE, f'battery {r.battery_v:.2f} V below {s.battery_min_v:g} V '
+                                         f'for {t - self._low_battery_since:.1f} s')
+        else:
+            self._low_battery_since = None
+
+    def on_device(self, t: float, device: str, attached: bool, cause: str = '') -> None:
+        """A device attached or went away (Phidget detach handler, or the sim seam fell silent)."""
+        if attached:
+            self._detached.pop(device, None)
+        else:
+            why = cause or f'{device} detached'
+            self._detached[device] = why
+            self._trip(DEVICE_DETACHED, why)
+
+    def estop(self, t: float, origin: str) -> str:
+        self._trip(ESTOP, f'e-stop by {origin or "unknown"}')
+        self._log.append(f'e-stop by {origin or "unknown"} at t={t:.3f} s')
+        return 'e-stop latched: outputs neutral'
+
+    def rearm(self, t: float, origin: str) -> Tuple[bool, str]:
+        """Clear the latched trips and the e-stop if no cause is present any more."""
+        present = self.present_causes(t)
+        if present:
+            return False, 'rearm refused: ' + '; '.join(present)
+        cleared = fault_names(self._latched & ~_CONTROLLER_LATCHES)
+        self._latched &= _CONTROLLER_LATCHES
+        for bit in list(self._causes):
+            if not bit & _CONTROLLER_LATCHES:
+                del self._causes[bit]
+        self.readings.encoder_time = t       # the stale-encoder clock restarts
+        self.armed = False
+        self._causes[NOT_ARMED] = f'rearmed by {origin or "unknown"}: waiting for a WinchCommand with arm=true'
+        self._log.append(f'rearmed by {origin or "unknown"}, cleared {", ".join(cleared) or "nothing"}')
+        return True, f'rearmed (cleared {", ".join(cleared) or "nothing"}); outputs neutral until the controller arms'
+
+    def present_causes(self, t: float) -> List[str]:
+        """Conditions that still hold (they keep a trip from being cleared)."""
+        s, r = self.settings, self.readings
+        out = list(self._detached.values()) + list(self._bad_sensors.values())
+        if abs(r.main_current_a) > s.main_peak_a:
+            out.append(f'main current {r.main_current_a:.1f} A above the peak')
+        if r.i2t_a2s > 0.5 * s.main_i2t_limit_a2s:
+            out.append(f'main I^2t {r.i2t_a2s:.0f} A^2s not yet below half its limit')
+        if abs(r.storage_speed_radps) > s.storage_speed_limit_radps:
+            out.append(f'storage speed {r.storage_speed_radps:.0f} rad/s above its limit')
+        if not math.isnan(r.battery_v) and r.battery_v < s.battery_min_v + s.battery_rearm_margin_v:
+            out.append(f'battery {r.battery_v:.2f} V below {s.battery_min_v + s.battery_rearm_margin_v:g} V')
+        if r.analog_time is not None and t - r.analog_time > s.sensor_timeout_s:
+            out.append(f'no analog reading for {t - r.analog_time:.2f} s')
+        return out
+
+    # ---- outputs -----------------------------------------------------------------------
+    def check_timeouts(self, t: float) -> None:
+        s, r = self.settings, self.readings
+        if not self.active:
+            return
+        if self.armed and self._cmd is not None and t - self._cmd.t > s.watchdog_s:
+            self.armed = False
+            cause = (f'command stale: last WinchCommand {t - self._cmd.t:.3f} s ago (watchdog {s.watchdog_s:g} s); '
+                     'waiting for arm=true')
+            self._trip(COMMAND_STALE, cause)
+        last_analog = self._t_active if r.analog_time is None else max(r.analog_time, self._t_active)
+        if t - last_analog > s.sensor_timeout_s:
+            self.on_device(t, 'analog', False, f'no analog sensor reading for {t - last_analog:.2f} s '
+                                               f'(timeout {s.sensor_timeout_s:g} s)')
+        last_enc = self._t_active if r.encoder_time is None else max(r.encoder_time, self._t_active)
+        if abs(r.main_current_a) > s.encoder_stale_current_a and t - last_enc > s.encoder_stale_s:
+            self._trip(ENCODER_STALE, f'no encoder event for {t - last_enc:.2f} s while the main current is '
+                                      f'{r.main_current_a:.1f} A')
+
+    def frame(self, t: float) -> Outputs:
+        """The outputs for the servo frame at time t (call every frame_s, and at once after a trip)."""
+        s, r = self.settings, self.readings
+        self.check_timeouts(t)
+        dt = s.frame_s if self._t_frame is None else min(max(t - self._t_frame, 0.0), 5 * s.frame_s)
+        self._t_frame = t
+        battery = r.battery_v
+        hold = not self.active or self.faults or self._cmd is None or not (math.isfinite(battery) and battery > 0)
+        if hold:
+            if self.window.open:
+                self._log.append(self.window.update(t, False))
+            out = Outputs(engaged=self.active, faults=self.faults, cause=self.cause)
+        else:
+            main, main_sat = limited_pulse(self._cmd.main_v, battery, s.main_limits)
+            lo, hi = s.storage_limits.bounds()
+            wanted, _ = limited_pulse(self._cmd.storage_v, battery, s.storage_limits, overdrive=True)
+            note = (self.window.update(t, not lo <= wanted <= hi) if s.storage_limits.has_overdrive else None)
+            if note:
+                self._log.append(note)
+            storage, storage_sat = limited_pulse(self._cmd.storage_v, battery, s.storage_limits,
+                                                 overdrive=self.window.open)
+            step = s.slew_us_per_s * dt
+            main = slew(self._out.main_pulse_us, main, step)
+            storage = slew(self._out.storage_pulse_us, storage, step)
+            out = Outputs(main, storage, voltage_from_pulse(main, battery), voltage_from_pulse(storage, battery),
+                          main_sat, storage_sat, True, self.faults, self.cause)
+        self._out = out
+        return out
+
+    @property
+    def outputs(self) -> Outputs:
+        return self._out

@@ -1,0 +1,228 @@
+"""The safety state machine: each trip drives neutral, raises its bit with a cause, and clears as documented."""
+import pytest
+
+from kite_winch_driver import safety as S
+from kite_winch_driver.conversions import ratio_from_1122_current, sensor_v_from_1135_voltage
+from kite_winch_driver.safety import Safety, SafetySettings
+
+FRAME = 0.02
+
+
+class Rig:
+    """Feeds a Safety like the driver node does: sensors every 8 ms, commands and frames every 20 ms."""
+
+    def __init__(self, **settings):
+        self.s = Safety(SafetySettings(**settings))
+        self.t = 0.0
+        self.seq = 0
+        self.main_a, self.storage_a, self.battery_v = 0.0, 0.0, 24.0
+        self.encoder = True
+        self.commands = True
+        self.main_v, self.storage_v, self.arm = 6.0, 0.0, True
+        self.s.activate(self.t)
+
+    def run(self, duration_s):
+        out = None
+        end = self.t + duration_s
+        n = 0
+        while self.t < end - 1e-9:
+            self.t += 0.004
+            n += 1
+            if n % 2 == 0:
+                self.s.on_analog(self.t, ratio_from_1122_current(self.main_a), ratio_from_1122_current(self.storage_a),
+                                 sensor_v_from_1135_voltage(self.battery_v))
+                if self.encoder:
+                    self.s.on_encoder(self.t, n, self.t)
+            if n % 5 == 0:
+                if self.commands:
+                    self.seq += 1
+                    self.s.on_command(self.t, self.main_v, self.storage_v, self.arm, self.seq)
+                out = self.s.frame(self.t)
+        return out
+
+
+def neutral(out):
+    return out.main_pulse_us == 1500.0 and out.storage_pulse_us == 1500.0
+
+
+def test_starts_not_armed_then_follows_armed_commands_with_slew():
+    r = Rig()
+    r.arm = False
+    out = r.run(0.2)
+    assert neutral(out) and out.faults == S.NOT_ARMED and 'arm=true' in out.cause
+    r.arm = True
+    out = r.run(0.02)
+    assert out.faults == 0 and 1500 < out.main_pulse_us <= 1550.0   # slew: 2500 us/s * 20 ms
+    out = r.run(0.5)
+    assert out.main_pulse_us == pytest.approx(1625.0)                 # 6 V of 24 V
+    assert out.main_applied_v == pytest.approx(6.0)
+    assert out.engaged
+
+
+def test_watchdog_neutral_within_one_frame_and_latched_until_arm():
+    r = Rig()
+    r.run(0.5)
+    r.commands = False
+    t_last = r.t                                      # the last command was at or before now
+    outs = []
+    for _ in range(10):
+        outs.append((r.t, r.run(FRAME)))
+    first = next(t for t, o in outs if neutral(o))
+    assert first - t_last <= 0.1 + FRAME + 1e-9
+    assert outs[-1][1].faults & S.COMMAND_STALE and outs[-1][1].faults & S.NOT_ARMED
+    assert 'watchdog' in outs[-1][1].cause
+    # commands back without arm: still latched
+    r.commands, r.arm = True, False
+    assert neutral(r.run(0.2)) and r.s.faults & S.COMMAND_STALE
+    r.arm = True
+    out = r.run(0.5)
+    assert out.faults == 0 and out.main_pulse_us == pytest.approx(1625.0)
+
+
+def test_estop_neutral_at_once_latched_and_rearm():
+    r = Rig()
+    r.run(0.5)
+    r.s.estop(r.t, 'test')
+    out = r.s.frame(r.t)
+    assert neutral(out) and out.faults & S.ESTOP and 'e-stop by test' in out.cause
+    assert neutral(r.run(0.3))                      # arm=true commands do not clear an e-stop
+    ok, msg = r.s.rearm(r.t, 'test')
+    assert ok and 'ESTOP' in msg
+    assert r.s.faults == S.NOT_ARMED
+    assert r.run(0.5).main_pulse_us == pytest.approx(1625.0)
+
+
+def test_main_peak_current_trip():
+    r = Rig()
+    r.run(0.3)
+    r.main_a = -31.0
+    out = r.run(0.1)
+    assert neutral(out) and out.faults & S.MAIN_OVERCURRENT and '29 A' in out.cause
+    ok, msg = r.s.rearm(r.t, 'test')
+    assert not ok and 'main current' in msg           # refused while the cause is present
+    r.main_a = 0.0
+    r.run(0.1)
+    assert r.s.rearm(r.t, 'test')[0]
+
+
+def test_single_noisy_sample_above_peak_does_not_trip():
+    r = Rig()
+    r.run(0.3)
+    r.s.on_analog(r.t + 0.001, ratio_from_1122_current(35.0), 0.5, sensor_v_from_1135_voltage(24.0))
+    assert not r.run(0.2).faults
+
+
+def test_main_i2t_trip_against_continuous_rating():
+    r = Rig()
+    r.run(0.2)
+    r.main_a = 20.0                                   # below the 29 A peak, above 12.5 A continuous
+    out = r.run(5.0)
+    assert not out.faults
+    # (20^2 - 12.5^2) = 243.75 A^2 per s: the 6850 A^2s budget lasts ~28 s
+    while not r.s.faults and r.t < 40.0:
+        out = r.run(0.1)
+    assert out.faults & S.MAIN_OVERCURRENT and 'I^2t' in out.cause and neutral(out)
+    assert 0.2 + 28.1 - 0.2 < r.t < 0.2 + 28.1 + 0.2
+    # 12 A forever never trips
+    r2 = Rig()
+    r2.main_a = 12.0
+    assert not r2.run(60.0).faults
+
+
+def test_storage_overspeed_trip():
+    r = Rig()
+    r.storage_v = 12.0
+    r.run(0.5)
+    r.storage_a = -20.0         # driven by the drum: (12 + 0.4615*20)/0.0094 = 2259 rad/s
+    out = r.run(0.3)
+    assert neutral(out) and out.faults & S.STORAGE_OVERSPEED and 'rad/s' in out.cause
+
+
+def test_undervoltage_trip_after_hold_not_on_launch_sag():
+    r = Rig()
+    r.run(0.3)
+    r.battery_v = 19.2                                # 20 % launch sag (Figure 10.32): fine
+    assert not r.run(3.0).faults
+    r.battery_v = 17.0
+    assert not r.run(1.5).faults                      # hold 2 s
+    out = r.run(1.0)
+    assert neutral(out) and out.faults & S.UNDERVOLTAGE and '17.00 V' in out.cause
+    r.battery_v = 18.5
+    r.run(0.1)
+    ok, msg = r.s.rearm(r.t, 'test')
+    assert not ok and 'battery' in msg                # hysteresis: needs 19 V
+    r.battery_v = 24.0
+    r.run(0.1)
+    assert r.s.rearm(r.t, 'test')[0]
+
+
+def test_encoder_stale_only_while_current_flows():
+    r = Rig()
+    r.run(0.3)
+    r.encoder = False
+    assert not r.run(1.0).faults                      # no current: a still motor sends no events
+    r.main_a = 8.0
+    out = r.run(0.4)
+    assert neutral(out) and out.faults & S.ENCODER_STALE and 'encoder' in out.cause
+
+
+def test_sensor_out_of_range_trips_and_keeps_last_good_value():
+    r = Rig()
+    r.main_a = 5.0
+    r.run(0.3)
+    r.s.on_analog(r.t, 0.999, 0.5, sensor_v_from_1135_voltage(24.0))
+    out = r.s.frame(r.t)
+    assert neutral(out) and out.faults & S.SENSOR_RANGE and 'main current sensor' in out.cause
+    assert r.s.readings.main_current_a == pytest.approx(5.0)
+    r.s.on_analog(r.t, 0.5, 0.5, float('nan'))
+    assert not r.s.rearm(r.t, 'test')[0]
+
+
+def test_device_detach_and_silent_sensors():
+    r = Rig()
+    r.run(0.3)
+    r.s.on_device(r.t, 'servo 1061 #98473', False, 'AdvancedServo 98473 detached')
+    out = r.s.frame(r.t)
+    assert neutral(out) and out.faults & S.DEVICE_DETACHED and '98473' in out.cause
+    assert not r.s.rearm(r.t, 'test')[0]
+    r.s.on_device(r.t, 'servo 1061 #98473', True)
+    assert r.s.rearm(r.t, 'test')[0]
+    # analog readings stop: the seam went away
+    r2 = Rig()
+    r2.run(0.3)
+    t0 = r2.t
+    while r2.t < t0 + 1.0:
+        r2.t += FRAME
+        r2.s.on_command(r2.t, 6.0, 0.0, True, 0)
+        out = r2.s.frame(r2.t)
+        if out.faults & S.DEVICE_DETACHED:
+            break
+    assert neutral(out) and 'no analog sensor reading' in out.cause
+    assert r2.t - t0 <= 0.5 + 2 * FRAME
+
+
+def test_new_faults_are_reported_once():
+    r = Rig()
+    r.run(0.2)
+    r.s.estop(r.t, 'a')
+    r.s.estop(r.t, 'b')
+    assert r.s.take_new_faults() == [(S.ESTOP, 'e-stop by a')]
+    assert r.s.take_new_faults() == []
+
+
+def test_storage_overdrive_window_bounded():
+    r = Rig()
+    r.storage_v = -23.0                               # launch: storage overdriven (Figure 10.3)
+    out = r.run(1.0)
+    assert out.storage_pulse_us == pytest.approx(1500 - 500 * 23 / 24) and not out.storage_saturated
+    assert any('opened' in line for line in r.s.take_log())
+    out = r.run(1.0)                                  # past the 1.5 s window: back to the 1250 us limit
+    assert out.storage_pulse_us == 1250.0 and out.storage_saturated
+    assert any('used up' in line for line in r.s.take_log())
+    assert not out.faults
+
+
+def test_inactive_is_neutral_and_disengaged():
+    s = Safety()
+    out = s.frame(0.0)
+    assert neutral(out) and not out.engaged
