@@ -1,0 +1,250 @@
+"""A Kalman filter of the winch: the "optimal observer" the thesis left as future work (10.3.6, 8.9).
+
+State x = [theta (motor angle, rad), omega (rad/s), T (tether tension, N)], pay-out positive.
+Model (eq 3.23 with the lumped load of eq 3.26, DESIGN.md section 4):
+    theta' = omega
+    J omega' = K_t i + T/k - b omega + w_torque     (i: the measured main current, an input)
+    T' = w_tension                                   (random walk: the glider's pull is not modelled)
+Measurements:
+  - the encoder angle at its device event time (irregular; late events are referred back through the
+    model, repeated events are used once, missing ones just leave the prediction running);
+  - optionally V_applied - R i = K_e omega (eq 3.24, quasi-static: L/R ~ 2 ms), a speed measurement that
+    is independent of the encoder and anchors the speed when the encoder is still.
+The discretisation is exact for the linear model over each (irregular) step; updates are in Joseph form
+and the covariance is re-symmetrised, so it stays symmetric positive definite.
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from typing import Optional, Tuple
+
+import numpy as np
+
+from kite_common.params import ParamSpec
+from kite_control.estimation.base import SensorSample, StateEstimate
+from kite_control.estimation.energy import EnergyMeter, elec_power_generated_w, mech_power_w
+from kite_control.estimation.lag_filter import LagFilter
+from kite_control.estimation.winch_model import motor_angle_rad
+from kite_sim.winch_params import COUNTS_PER_REV, THESIS_WINCH, WinchParams
+
+COUNT_RAD = 2.0 * math.pi / COUNTS_PER_REV
+
+KALMAN_SPECS = [
+    ParamSpec('encoder_noise_counts', 0.5, 'encoder noise beyond quantisation (1 sigma), counts', 0.0, 1000.0),
+    ParamSpec('current_noise_a', 0.3, 'main current sensor noise (1 sigma per sample), A', 0.0, 50.0),
+    ParamSpec('torque_noise_nm_sqrts', 0.02, 'unmodelled torque on the motor (white, density), N*m*sqrt(s)',
+              0.0, 100.0),
+    ParamSpec('tension_walk_n_per_sqrts', 300.0, 'random walk of the tension (density), N/sqrt(s)', 0.01, 1e5),
+    ParamSpec('voltage_noise_v', 1.0, 'mismatch of V - R*i - K_e*omega (1 sigma); 0 = do not use voltage, V',
+              0.0, 100.0),
+    ParamSpec('gate_sigma', 6.0, 'reject a measurement whose innovation exceeds this many sigma', 2.0, 1000.0),
+    ParamSpec('max_late_s', 0.25, 'drop encoder events older than this relative to the sample time, s', 0.0, 10.0),
+    ParamSpec('reset_gap_s', 1.0, 're-initialise after a gap between samples longer than this, s', 0.01, 3600.0),
+    ParamSpec('current_tau_s', 0.02, 'lag filter on the reported currents (display, acceleration), s', 0.001, 10.0),
+    ParamSpec('battery_tau_s', 0.5, 'lag filter on the reported battery voltage, s', 0.001, 100.0),
+    ParamSpec('valid_speed_sigma_radps', 20.0, 'estimate valid once the speed uncertainty is below this, rad/s',
+              0.01, 1e4),
+]
+
+REINIT_AFTER_REJECTS = 5       # consecutive rejected encoder events: the count jumped, start again from it
+CLOCK_LEAK_S_PER_S = 0.01      # the device-to-receive clock offset may rise this fast (clock rate mismatch)
+INIT_SPEED_SIGMA_RADPS = 50.0
+INIT_TENSION_SIGMA_N = 150.0
+
+
+def _f12(a: float, dt: float) -> Tuple[float, float]:
+    """f1 = int_0^dt e^{-a s} ds, f2 = int_0^dt f1(s) ds (valid for negative dt: propagation backwards)."""
+    if abs(a * dt) < 1e-4:
+        return dt - a * dt * dt / 2.0, dt * dt / 2.0 - a * dt ** 3 / 6.0 + a * a * dt ** 4 / 24.0
+    f1 = -math.expm1(-a * dt) / a
+    return f1, (dt - f1) / a
+
+
+class KalmanEstimator:
+    name = 'kalman'
+
+    def __init__(self, winch: WinchParams = THESIS_WINCH, encoder_noise_counts: float = 0.5,
+                 current_noise_a: float = 0.3, torque_noise_nm_sqrts: float = 0.02,
+                 tension_walk_n_per_sqrts: float = 300.0, voltage_noise_v: float = 1.0, gate_sigma: float = 6.0,
+                 max_late_s: float = 0.25, reset_gap_s: float = 1.0, current_tau_s: float = 0.02,
+                 battery_tau_s: float = 0.5, valid_speed_sigma_radps: float = 20.0):
+        self.winch = winch
+        m = winch.main
+        self._J, self._kt, self._ke, self._b, self._r = (m.inertia_kgm2, m.k_t_nm_per_a, m.k_e_vs_per_rad,
+                                                        m.friction_nms_per_rad, m.resistance_ohm)
+        self._k = winch.k
+        self._a = self._b / self._J          # 1/s, viscous decay of the speed
+        self._c = 1.0 / (self._k * self._J)  # rad/s^2 per N of tension
+        # encoder: uniform quantisation (q^2/12) plus extra noise
+        self._r_enc = COUNT_RAD ** 2 / 12.0 + (encoder_noise_counts * COUNT_RAD) ** 2
+        self._sigma_i = current_noise_a
+        self._q_w = (torque_noise_nm_sqrts / self._J) ** 2
+        self._q_t = tension_walk_n_per_sqrts ** 2
+        self._use_voltage = voltage_noise_v > 0.0
+        self._r_volt = voltage_noise_v ** 2 + (self._r * current_noise_a) ** 2
+        self._gate2 = gate_sigma ** 2
+        self._max_late_s = max_late_s
+        self._reset_gap_s = reset_gap_s
+        self._valid_sigma2 = valid_speed_sigma_radps ** 2
+        self._main_i = LagFilter(current_tau_s)
+        self._storage_i = LagFilter(current_tau_s)
+        self._battery = LagFilter(battery_tau_s)
+        self._energy = EnergyMeter()
+        self.reset()
+
+    # -- bookkeeping ---------------------------------------------------------------------------------
+    def reset(self) -> None:
+        self.x: Optional[np.ndarray] = None
+        self.P: Optional[np.ndarray] = None
+        self._t: Optional[float] = None
+        self._i_prev = 0.0
+        self._offset: Optional[float] = None      # receive time - device time of encoder events, s
+        self._offset_t: Optional[float] = None
+        self._last_event: Optional[Tuple[float, int]] = None
+        self._recent_events: deque = deque(maxlen=16)
+        self._rejects = 0
+        self.stats = {'encoder_updates': 0, 'encoder_repeats': 0, 'encoder_late': 0, 'encoder_dropped_late': 0,
+                      'encoder_rejected': 0, 'voltage_updates': 0, 'voltage_rejected': 0, 'reinits': 0}
+        for f in (self._main_i, self._storage_i, self._battery):
+            f.reset()
+        self._energy.reset()
+
+    def covariance(self) -> np.ndarray:
+        return self.P.copy()
+
+    # -- model ---------------------------------------------------------------------------------------
+    def _transition(self, dt: float) -> Tuple[np.ndarray, np.ndarray]:
+        """Phi and the input column (per unit of K_t i / J) of the exact discretisation over dt."""
+        f1, f2 = _f12(self._a, dt)
+        e = 1.0 - self._a * f1
+        phi = np.array([[1.0, f1, self._c * f2], [0.0, e, self._c * f1], [0.0, 0.0, 1.0]])
+        return phi, np.array([f2, f1, 0.0])
+
+    def _process_noise(self, dt: float, gamma: np.ndarray) -> np.ndarray:
+        c = self._c
+        q = np.array([[dt ** 3 / 3.0, dt ** 2 / 2.0, 0.0], [dt ** 2 / 2.0, dt, 0.0], [0.0, 0.0, 0.0]]) * self._q_w
+        q += self._q_t * np.array([
+            [c * c * dt ** 5 / 20.0, c * c * dt ** 4 / 8.0, c * dt ** 3 / 6.0],
+            [c * c * dt ** 4 / 8.0, c * c * dt ** 3 / 3.0, c * dt ** 2 / 2.0],
+            [c * dt ** 3 / 6.0, c * dt ** 2 / 2.0, dt]])
+        g = gamma * (self._kt / self._J)   # current sensor noise, held over the step
+        q += (self._sigma_i ** 2) * np.outer(g, g)
+        return q
+
+    def _predict(self, dt: float, current_a: float) -> None:
+        phi, gamma = self._transition(dt)
+        self.x = phi @ self.x + gamma * (self._kt * current_a / self._J)
+        self.P = phi @ self.P @ phi.T + self._process_noise(dt, gamma)
+        self.P = 0.5 * (self.P + self.P.T)
+
+    def _update(self, z: float, h: np.ndarray, z_pred: float, r: float) -> bool:
+        """Scalar update in Joseph form; False (and no change) if the innovation fails the gate."""
+        ph = self.P @ h
+        s = float(h @ ph) + r
+        nu = z - z_pred
+        if nu * nu > self._gate2 * s:
+            return False
+        gain = ph / s
+        self.x = self.x + gain * nu
+        a = np.eye(3) - np.outer(gain, h)
+        self.P = a @ self.P @ a.T + r * np.outer(gain, gain)
+        self.P = 0.5 * (self.P + self.P.T)
+        return True
+
+    def _init_state(self, s: SensorSample) -> None:
+        omega = (s.main_applied_voltage_v - self._r * s.main_current_a) / self._ke if self._use_voltage else 0.0
+        tension = max(0.0, self._k * (self._b * omega - self._kt * s.main_current_a))  # eq 3.24 / 3.26
+        self.x = np.array([motor_angle_rad(s.encoder_count), omega, tension])
+        self.P = np.diag([self._r_enc, INIT_SPEED_SIGMA_RADPS ** 2, INIT_TENSION_SIGMA_N ** 2])
+        self._last_event = (s.encoder_event_time_s, s.encoder_count)
+        self._recent_events.clear()
+        self._recent_events.append(self._last_event)
+        self._rejects = 0
+
+    # -- measurements --------------------------------------------------------------------------------
+    def _encoder(self, s: SensorSample, current_a: float) -> None:
+        event = (s.encoder_event_time_s, s.encoder_count)
+        if event in self._recent_events:
+            self.stats['encoder_repeats'] += 1   # the same event again: no new information
+            return
+        self._recent_events.append(event)
+        # lower envelope of the receive-minus-device time: the least-delayed event defines "on time"
+        off = s.t_s - s.encoder_event_time_s
+        if self._offset is not None:
+            self._offset += CLOCK_LEAK_S_PER_S * max(0.0, s.t_s - self._offset_t)
+        if self._offset is None or off < self._offset:
+            self._offset = off
+        self._offset_t = s.t_s
+        late_s = off - self._offset
+        if late_s > self._max_late_s:
+            self.stats['encoder_dropped_late'] += 1
+            return
+        if self._last_event is not None and s.encoder_event_time_s < self._last_event[0]:
+            self.stats['encoder_late'] += 1     # out of order: an older event after a newer one
+        else:
+            self._last_event = event
+        z = motor_angle_rad(s.encoder_count)
+        # the angle at the event time: referred back through the model by late_s (exact, as _transition)
+        phi, gamma = self._transition(-late_s)
+        h = phi[0]
+        z_pred = float(h @ self.x) + gamma[0] * self._kt * current_a / self._J
+        if self._update(z, h, z_pred, self._r_enc):
+            self.stats['encoder_updates'] += 1
+            self._rejects = 0
+            return
+        self.stats['encoder_rejected'] += 1
+        self._rejects += 1
+        if self._rejects >= REINIT_AFTER_REJECTS:
+            self.stats['reinits'] += 1
+            self._init_state(s)
+
+    def _voltage(self, s: SensorSample) -> None:
+        h = np.array([0.0, self._ke, 0.0])  # eq 3.24: V - R i = K_e omega
+        z = s.main_applied_voltage_v - self._r * s.main_current_a
+        if self._update(z, h, float(h @ self.x), self._r_volt):
+            self.stats['voltage_updates'] += 1
+        else:
+            self.stats['voltage_rejected'] += 1
+
+    # -- the estimator interface ---------------------------------------------------------------------
+    def update(self, s: SensorSample) -> StateEstimate:
+        dt = None if self._t is None else s.t_s - self._t
+        if self.x is None or (dt is not None and dt > self._reset_gap_s):
+            if self.x is not None:
+                self.stats['reinits'] += 1
+                self._offset = None
+            self._init_state(s)
+            self._t = s.t_s
+            self._i_prev = s.main_current_a
+        else:
+            if dt > 0.0:
+                # the current between two samples taken as the mean of both (first-order hold)
+                self._predict(dt, 0.5 * (self._i_prev + s.main_current_a))
+                self._t = s.t_s
+            self._i_prev = s.main_current_a
+            self._encoder(s, s.main_current_a)
+            if self._use_voltage:
+                self._voltage(s)
+        return self._estimate(s, dt if dt is not None else 0.0)
+
+    def _estimate(self, s: SensorSample, dt: float) -> StateEstimate:
+        step = max(dt, 0.0)
+        i_main = self._main_i.update(s.main_current_a, step)
+        i_storage = self._storage_i.update(s.storage_current_a, step)
+        v_batt = self._battery.update(s.battery_voltage_v, step)
+        theta, omega, tension_state = (float(v) for v in self.x)
+        k = self._k
+        omega_dot = (self._kt * i_main + tension_state / k - self._b * omega) / self._J  # eq 3.23
+        speed = omega / k
+        tension = max(0.0, tension_state)
+        p_mech = mech_power_w(tension, speed)
+        p_elec = elec_power_generated_w(s.main_applied_voltage_v, i_main)
+        e_mech, e_elec = self._energy.update(s.t_s, p_mech, p_elec)
+        return StateEstimate(
+            t_s=s.t_s, estimator=self.name, cable_length_m=theta / k, cable_speed_mps=speed,
+            cable_accel_mps2=omega_dot / k, motor_speed_radps=omega, tension_n=tension, main_current_a=i_main,
+            storage_current_a=i_storage, battery_voltage_v=v_batt, main_applied_voltage_v=s.main_applied_voltage_v,
+            storage_applied_voltage_v=s.storage_applied_voltage_v, mech_power_w=p_mech,
+            elec_power_generated_w=p_elec, mech_energy_j=e_mech, elec_energy_generated_j=e_elec,
+            valid=self.stats['encoder_updates'] >= 2 and float(self.P[1, 1]) < self._valid_sigma2)
