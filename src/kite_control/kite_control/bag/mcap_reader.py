@@ -76,7 +76,8 @@ class McapFileReader:
                 self.truncated = not footer_seen
                 what = 'ends early (no summary: recorder killed?)' if self.truncated else 'is damaged'
                 self.problems.append(f'{self.path}: {what} near byte {where} of {os.path.getsize(self.path)}: '
-                                     f'{type(exc).__name__}: {exc}; read what came before')
+                                     f'{type(exc).__name__}: {exc or "the file ends inside a record"}; '
+                                     'read what came before')
 
     def messages(self, topics: Optional[Iterable[str]] = None) -> Iterator[BagMessage]:
         wanted = set(topics) if topics else None
