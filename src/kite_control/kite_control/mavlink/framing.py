@@ -1,0 +1,100 @@
+"""Find MAVLink frames in a damaged byte stream and decode them with pymavlink (plain Python).
+
+pymavlink's own robust parser trusts a frame's length byte: after a bad checksum it has already
+swallowed `length` bytes, often the valid frame that followed. Here a failed frame gives up only its
+start byte and the search for the next start byte resumes inside it, as a C MAVLink parser re-syncing
+on a serial line would, so valid frames behind garbage still decode. An unknown id cannot be checked
+(its CRC_EXTRA is unknown), so it is trusted only if the next frame starts right after it.
+"""
+from __future__ import annotations
+
+import re
+from typing import List
+
+from kite_control.mavlink import mavlink
+from kite_control.mavlink.counters import Counters
+
+_STX = re.compile(b'[\xfd\xfe]')
+_V2, _V1 = mavlink.PROTOCOL_MARKER_V2, mavlink.PROTOCOL_MARKER_V1
+_SIGNED = mavlink.MAVLINK_IFLAG_SIGNED
+_MAX_BUFFER = 1 << 16  # a stream that never yields a frame is not allowed to grow without bound
+
+
+class FrameParser:
+    def __init__(self, counters: Counters):
+        self.counters = counters
+        self._mav = mavlink.MAVLink(None)
+        self._buf = bytearray()
+
+    def feed(self, data: bytes, end_of_packet: bool = False) -> List[mavlink.MAVLink_message]:
+        """Decode every complete frame in buffer+data. end_of_packet: a datagram ended (frames never span
+        datagrams), so an incomplete frame left over is truncated and dropped."""
+        c = self.counters
+        c.bytes_received += len(data)
+        buf = self._buf
+        buf += data
+        out: List[mavlink.MAVLink_message] = []
+        pos, n = 0, len(buf)
+        while pos < n:
+            m = _STX.search(buf, pos)
+            if m is None:
+                self._stray(n - pos)
+                pos = n
+                break
+            i = m.start()
+            if i > pos:
+                self._stray(i - pos)
+            v2 = buf[i] == _V2
+            header = 10 if v2 else 6
+            if n - i < header:
+                break  # wait for the rest of the header
+            if v2 and buf[i + 2] & ~_SIGNED:
+                c.bad_frames += 1  # incompat flags this MAVLink does not know: not a frame start
+                pos = i + 1
+                continue
+            signature = mavlink.MAVLINK_SIGNATURE_BLOCK_LEN if v2 and buf[i + 2] & _SIGNED else 0
+            total = header + buf[i + 1] + 2 + signature
+            if n - i < total:
+                break
+            msgid = (buf[i + 7] | buf[i + 8] << 8 | buf[i + 9] << 16) if v2 else buf[i + 5]
+            if msgid not in mavlink.mavlink_map:
+                end = i + total
+                if end == n and not end_of_packet:
+                    break  # decide when the next byte shows whether a frame follows
+                if end == n or buf[end] in (_V1, _V2):
+                    c.unknown_ids += 1
+                    c.messages_received += 1
+                    pos = end
+                else:
+                    c.bad_frames += 1
+                    pos = i + 1
+                continue
+            try:
+                msg = self._mav.decode(bytearray(buf[i:i + total]))
+            except mavlink.MAVError as exc:
+                if 'CRC' in exc.message:
+                    c.bad_crc += 1
+                else:
+                    c.bad_frames += 1
+                pos = i + 1
+                continue
+            except Exception:  # noqa: BLE001 - a payload pymavlink cannot unpack must not stop the reader
+                c.bad_frames += 1
+                pos = i + 1
+                continue
+            c.messages_received += 1
+            out.append(msg)
+            pos = i + total
+        if end_of_packet and pos < n:
+            c.bad_frames += 1
+            c.truncated += 1
+            pos = n
+        del buf[:pos]
+        if len(buf) > _MAX_BUFFER:
+            self._stray(len(buf))
+            buf.clear()
+        return out
+
+    def _stray(self, nbytes: int) -> None:
+        self.counters.stray_bytes += nbytes
+        self.counters.bad_frames += 1
