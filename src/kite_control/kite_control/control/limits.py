@@ -1,0 +1,95 @@
+"""Hard limits applied to every demand, in every mode, after the mode's law.
+
+Each rule clips the main drive voltage through the steady motor equation i = (V - K_e*omega)/R
+(eq 3.25 with L di/dt ~ 0), so a current limit is a voltage window around the back emf:
+- cable at the hard maximum and paying out: strongest braking the current limit allows;
+- cable at the hard minimum and reeling in: no reel-in torque (V >= K_e*omega);
+- tension below the margin while flying: no reel-in torque either (the winch stops pulling);
+- peak current, and the continuous rating as an rms (I^2 t) filter of the measured current;
+- voltage: never beyond the drive limit nor the battery voltage.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Tuple
+
+from kite_control.control.settings import ControllerSettings
+
+LIMIT_CABLE_MIN = 1
+LIMIT_CABLE_MAX = 2
+LIMIT_CURRENT_PEAK = 4
+LIMIT_CURRENT_CONT = 8
+LIMIT_TENSION_LOW = 16
+LIMIT_VOLTAGE = 32
+LIMIT_STALE_ESTIMATE = 64
+LIMIT_LINK_LOST = 128
+LIMIT_DRIVER_FAULT = 256
+
+
+@dataclass
+class LimitInput:
+    cable_length_m: float
+    motor_speed_radps: float
+    main_current_a: float
+    tension_n: float
+    battery_voltage_v: float
+    flying: bool              # a cycling mode (DEPLOY, RETRIEVE, AUTO, ADAPTIVE): tension rule applies
+    launch: bool              # storage overdrive allowed
+
+
+class Limits:
+    def __init__(self, settings: ControllerSettings):
+        self.settings = settings
+        self.mean_square_a2 = 0.0   # rms filter state of the main current (I^2 t)
+
+    def reset(self) -> None:
+        self.mean_square_a2 = 0.0
+
+    @property
+    def rms_current_a(self) -> float:
+        return self.mean_square_a2 ** 0.5
+
+    def current_limit_a(self) -> Tuple[float, int]:
+        s = self.settings
+        if self.rms_current_a >= s.main_current_cont_a:
+            return s.main_current_cont_a, LIMIT_CURRENT_CONT
+        return s.main_current_peak_a, LIMIT_CURRENT_PEAK
+
+    def observe(self, main_current_a: float, dt_s: float) -> None:
+        """First-order rms filter: the motor's thermal state (continuous rating as I^2 t)."""
+        a = min(1.0, dt_s / self.settings.thermal_time_constant_s)
+        self.mean_square_a2 += (main_current_a * main_current_a - self.mean_square_a2) * a
+
+    def apply(self, main_v: float, storage_v: float, x: LimitInput) -> Tuple[float, float, int]:
+        s = self.settings
+        flags = 0
+        emf = s.motor_k_e_vs_per_rad * x.motor_speed_radps        # eq 3.25: back emf
+        i_lim, i_flag = self.current_limit_a()
+        if x.cable_length_m >= s.cable_hard_max_m:
+            flags |= LIMIT_CABLE_MAX
+            if x.motor_speed_radps > 0.0:
+                main_v = min(main_v, emf - s.motor_resistance_ohm * i_lim)
+        if x.cable_length_m <= s.cable_hard_min_m:
+            flags |= LIMIT_CABLE_MIN
+            if x.motor_speed_radps <= 0.0:
+                main_v = max(main_v, emf)
+        if x.flying and x.tension_n < s.tension_margin_n:
+            flags |= LIMIT_TENSION_LOW
+            main_v = max(main_v, emf)
+        lo, hi = emf - s.motor_resistance_ohm * i_lim, emf + s.motor_resistance_ohm * i_lim
+        if main_v < lo or main_v > hi:
+            flags |= i_flag
+            main_v = min(max(main_v, lo), hi)
+        v_max = s.main_voltage_max_v
+        if x.battery_voltage_v > 0.0:
+            v_max = min(v_max, x.battery_voltage_v)
+        if abs(main_v) > v_max:
+            flags |= LIMIT_VOLTAGE
+            main_v = max(-v_max, min(v_max, main_v))
+        vs_max = s.storage_overdrive_v if x.launch else s.storage_voltage_max_v
+        if x.battery_voltage_v > 0.0:
+            vs_max = min(vs_max, x.battery_voltage_v)
+        if abs(storage_v) > vs_max:
+            flags |= LIMIT_VOLTAGE
+            storage_v = max(-vs_max, min(vs_max, storage_v))
+        return main_v, storage_v, flags

@@ -1,0 +1,145 @@
+"""The controller's set-points and limits: one dataclass, units in the names, each with a range.
+
+Loadable from a scenario's `controller:` section (keys as the field names; a pitch may also be
+given in degrees as `<name>_deg` in place of `<name>_rad`) and from ROS parameters
+(param_specs() gives the ParamSpecs the node declares, with the same names and ranges).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import MISSING, dataclass, field, fields, replace
+from typing import Any, Dict, List, Mapping
+
+from kite_common.params import ParamSpec, check
+
+
+def _f(default, description: str, lo=None, hi=None):
+    return field(default=default, metadata={'description': description, 'min': lo, 'max': hi})
+
+
+DEG = math.pi / 180.0
+
+
+@dataclass(frozen=True)
+class ControllerSettings:
+    control_rate_hz: float = _f(50.0, 'rate of /winch/command, Hz', 1.0, 500.0)
+    # launch (Figure 10.3)
+    launch_time_s: float = _f(20.0, 'launch profile total time tTot, s (field-tunable)', 6.5, 300.0)
+    pitch_launch_rad: float = _f(10 * DEG, 'pitch set-point during launch, rad', -0.5, 0.6)
+    # deploy (Figure 10.8) and storage PI (10.3.2)
+    deploy_current_a: float = _f(20.0, 'reel-out main current set-point magnitude, A (main current = -this)',
+                                 0.0, 40.0)
+    storage_current_a: float = _f(4.0, 'storage drum current set-point magnitude, A (reel-in torque)', 0.0, 10.0)
+    storage_kp_v_per_a: float = _f(0.1, 'storage current PI proportional gain, V/A', 0.0, 10.0)
+    storage_ki_v_per_as: float = _f(2.0, 'storage current PI integral gain, V/(A*s)', 0.0, 100.0)
+    # retrieve (10.3.3)
+    retrieve_current_a: float = _f(5.0, 'reel-in main current set-point magnitude, A (main current = -this)',
+                                   0.0, 40.0)
+    retrieve_kp_v_per_a: float = _f(0.05, 'retrieve current PI proportional gain, V/A', 0.0, 10.0)
+    retrieve_ki_v_per_as: float = _f(1.0, 'retrieve current PI integral gain, V/(A*s)', 0.0, 100.0)
+    # relay and pitch schedule (Chapter 6, Figures 6.1-6.4)
+    cable_min_m: float = _f(200.0, 'relay: switch to reel-out at this cable length, m', 1.0, 2000.0)
+    cable_max_m: float = _f(300.0, 'relay: switch to reel-in at this cable length, m', 1.0, 2000.0)
+    pitch_deploy_rad: float = _f(20 * DEG, 'pitch set-point while reeling out, rad', -0.5, 0.6)
+    pitch_retrieve_rad: float = _f(1 * DEG, 'pitch set-point while reeling in, rad', -0.5, 0.6)
+    # hard limits, every mode
+    cable_hard_min_m: float = _f(100.0, 'hard minimum cable length: no reel-in below, m', 0.0, 2000.0)
+    cable_hard_max_m: float = _f(450.0, 'hard maximum cable length: no pay-out above, m', 1.0, 2000.0)
+    main_current_peak_a: float = _f(29.0, 'main drive peak current limit, A', 1.0, 60.0)
+    main_current_cont_a: float = _f(12.5, 'main drive continuous (rms, I^2 t) current limit, A', 1.0, 60.0)
+    thermal_time_constant_s: float = _f(600.0, 'time constant of the I^2 t (rms) current filter, s', 1.0, 7200.0)
+    tension_margin_n: float = _f(5.0, 'tension margin above zero: below it the winch stops pulling, N',
+                                 0.0, 500.0)
+    main_voltage_max_v: float = _f(24.0, 'main drive voltage limit (and never above the battery), V', 0.0, 48.0)
+    storage_voltage_max_v: float = _f(12.0, 'storage drive voltage limit outside launch, V', 0.0, 24.0)
+    storage_overdrive_v: float = _f(24.0, 'storage drive voltage limit during launch (overdrive), V', 0.0, 48.0)
+    # safe reactions
+    estimate_timeout_s: float = _f(0.3, '/winch/state older than this is stale: FAULT, s', 0.02, 10.0)
+    glider_timeout_s: float = _f(3.0, '/glider/state older than this counts as a lost link, s', 0.1, 60.0)
+    ground_altitude_m: float = _f(2.0, 'glider below this height above the winch is on the ground, m',
+                                  0.0, 100.0)
+    launch_max_cable_m: float = _f(150.0, 'LAUNCH refused with more cable paid out than this, m', 0.0, 2000.0)
+    require_autopilot: bool = field(default=True, metadata={
+        'description': 'refuse flying modes without a live autopilot link (false: field day 1, no autopilot)'})
+    # winch model used by the laws (thesis Table 5.2 / 6.3, eq 9.4)
+    motor_resistance_ohm: float = _f(0.177, 'main motor armature resistance R, ohm', 0.01, 5.0)
+    motor_k_e_vs_per_rad: float = _f(0.0491, 'main motor back-emf constant K_e, V*s/rad', 0.001, 1.0)
+    motor_k_t_nm_per_a: float = _f(0.0491, 'main motor torque constant K_t, N*m/A', 0.001, 1.0)
+    gear_ratio: float = _f(48.0 / 14.0, 'main drive gear ratio GR (motor revs per capstan rev)', 0.5, 20.0)
+    capstan_radius_m: float = _f(0.021, 'capstan radius CR, m', 0.005, 0.2)
+    # ADAPTIVE
+    adaptive_speed_ratio: float = _f(0.33, 'ADAPTIVE reel-out speed / wind along the tether', 0.05, 0.9)
+    adaptive_speed_kp_a_per_mps: float = _f(4.0, 'ADAPTIVE reel-out speed loop gain, A per m/s', 0.0, 100.0)
+    adaptive_speed_ki_a_per_m: float = _f(2.0, 'ADAPTIVE reel-out speed loop integral gain, A per m', 0.0, 100.0)
+    adaptive_min_deploy_current_a: float = _f(5.0, 'ADAPTIVE lowest reel-out current, A', 0.0, 40.0)
+    adaptive_pitch_deploy_rad: float = _f(20 * DEG, 'ADAPTIVE reel-out pitch at 22 m/s, rad', -0.5, 0.6)
+    adaptive_pitch_deploy_slope_rad_per_mps: float = _f(0.0, 'ADAPTIVE reel-out pitch change per m/s of wind',
+                                                        -0.2, 0.2)
+    adaptive_pitch_retrieve_rad: float = _f(-3 * DEG, 'ADAPTIVE reel-in pitch at 22 m/s, rad', -0.5, 0.6)
+    adaptive_pitch_retrieve_slope_rad_per_mps: float = _f(-0.67 * DEG,
+                                                          'ADAPTIVE reel-in pitch change per m/s of wind',
+                                                          -0.2, 0.2)
+    adaptive_pitch_min_rad: float = _f(-10 * DEG, 'ADAPTIVE lowest pitch set-point, rad', -0.5, 0.6)
+    adaptive_retrieve_tension_n: float = _f(15.0, 'ADAPTIVE reel-in tension target, N', 0.0, 500.0)
+    adaptive_min_altitude_m: float = _f(25.0, 'ADAPTIVE: below this height the reel-in pitch is raised, m',
+                                        0.0, 500.0)
+    adaptive_wind_default_mps: float = _f(22.0, 'ADAPTIVE wind assumed until estimated, m/s', 0.0, 60.0)
+
+    @property
+    def winch_ratio_per_m(self) -> float:
+        """k = GR/CR, rad of motor per m of cable (eq 3.23)."""
+        return self.gear_ratio / self.capstan_radius_m
+
+    def problems(self) -> List[str]:
+        """Reasons these settings are unusable (ranges, and the relations between fields)."""
+        out = [r for r in (check(s, getattr(self, s.name)) for s in param_specs()) if r]
+        if self.cable_min_m >= self.cable_max_m:
+            out.append(f'cable_min_m {self.cable_min_m:g} must be below cable_max_m {self.cable_max_m:g}')
+        if not self.cable_hard_min_m <= self.cable_min_m:
+            out.append(f'cable_hard_min_m {self.cable_hard_min_m:g} must not exceed cable_min_m '
+                       f'{self.cable_min_m:g}')
+        if not self.cable_max_m <= self.cable_hard_max_m:
+            out.append(f'cable_max_m {self.cable_max_m:g} must not exceed cable_hard_max_m '
+                       f'{self.cable_hard_max_m:g}')
+        if self.main_current_cont_a > self.main_current_peak_a:
+            out.append('main_current_cont_a must not exceed main_current_peak_a')
+        return out
+
+    def with_values(self, values: Mapping[str, Any]) -> 'ControllerSettings':
+        """A copy with values changed; ValueError naming the key when one is unknown or bad."""
+        clean = _normalise(values)
+        new = replace(self, **clean)
+        bad = new.problems()
+        if bad:
+            raise ValueError('; '.join(bad))
+        return new
+
+
+def param_specs() -> List[ParamSpec]:
+    specs = []
+    for f in fields(ControllerSettings):
+        default = f.default if f.default is not MISSING else None
+        md = f.metadata
+        specs.append(ParamSpec(f.name, default, md.get('description', ''), md.get('min'), md.get('max')))
+    return specs
+
+
+def _normalise(values: Mapping[str, Any]) -> Dict[str, Any]:
+    known = {f.name: f for f in fields(ControllerSettings)}
+    out: Dict[str, Any] = {}
+    for key, value in values.items():
+        name = key
+        if key.endswith('_deg') and key[:-4] + '_rad' in known:
+            name, value = key[:-4] + '_rad', float(value) * DEG
+        if name not in known:
+            raise ValueError(f"unknown controller setting '{key}'; known: {', '.join(sorted(known))}")
+        default = known[name].default
+        if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        out[name] = value
+    return out
+
+
+def from_mapping(values: Mapping[str, Any], base: ControllerSettings = ControllerSettings()) -> ControllerSettings:
+    """Settings from a scenario's `controller:` section (other keys such as `mode` are the caller's)."""
+    return base.with_values(values)
