@@ -46,6 +46,34 @@ class GraphProbe:
         return (self.lifecycle(node_name, Transition.TRANSITION_CONFIGURE, timeout_s)
                 and self.lifecycle(node_name, Transition.TRANSITION_ACTIVATE, timeout_s))
 
+    def call(self, srv_type, name: str, request, timeout_s: float = 2.0):
+        """Call a service; None if it is not there or does not answer within timeout_s."""
+        client = self.node.create_client(srv_type, name)
+        try:
+            if not client.wait_for_service(timeout_sec=timeout_s):
+                return None
+            future = client.call_async(request)
+            rclpy.spin_until_future_complete(self.node, future, timeout_sec=timeout_s)
+            return future.result() if future.done() else None
+        finally:
+            self.node.destroy_client(client)
+
+    def make_safe(self, origin: str, controller: bool = True, driver: bool = True) -> List[str]:
+        """Controller to STOP, driver e-stop (neutral, latched); returns what happened, for the log."""
+        from kite_interfaces.msg import ControllerStatus
+        from kite_interfaces.srv import EStop, SetMode
+        done = []
+        if controller:
+            r = self.call(SetMode, '/controller/set_mode', SetMode.Request(mode=ControllerStatus.MODE_STOP,
+                                                                           origin=origin))
+            done.append('controller STOP: ' + (f'{"accepted" if r.accepted else "refused"} ({r.reason})'
+                                               if r is not None else 'no answer'))
+        if driver:
+            r = self.call(EStop, '/winch_driver/estop', EStop.Request(rearm=False, origin=origin))
+            done.append('driver e-stop: ' + (f'{"done" if r.success else "failed"} ({r.message})'
+                                             if r is not None else 'no answer'))
+        return done
+
     def close(self) -> None:
         self.node.destroy_node()
         rclpy.try_shutdown()
