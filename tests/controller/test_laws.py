@@ -1,0 +1,125 @@
+"""Each law against the thesis's code, with numbers (Figures 10.3, 10.8, 10.12; 10.3.3; Ch. 6)."""
+import math
+
+import pytest
+
+from kite_control.control.deploy_law import StorageCurrentLoop, deploy_voltage
+from kite_control.control.launch_profile import launch_voltages
+from kite_control.control.pi import PI
+from kite_control.control.relay import PHASE_REEL_IN, PHASE_REEL_OUT, LengthRelay, pitch_schedule
+from kite_control.control.retrieve_law import RetrieveCurrentLoop
+from kite_control.control.stop_ramp import stop_voltages
+
+R, KE = 0.177, 0.0491
+
+
+@pytest.mark.parametrize('t, vs, vm', [
+    (0.1, -12.0, -1.6),            # storage -12 V; main 0 -> -24 V over 1.5 s: -24*0.1/1.5
+    (0.7, -18.0, -11.2),           # overdrive: -12 - 12*(0.7-0.2); main -24*0.7/1.5
+    (1.5, -12.0, -24.0),           # hold
+    (20.0 - 2.5, -6.0, -12.0),     # tTot - 2.5 s: halfway down the 5 s ramp
+    (1.19, -23.88, -19.04),        # overdrive peak just before 1.2 s
+    (20.0, 0.0, 0.0),              # done
+])
+def test_launch_profile_figure_10_3(t, vs, vm):
+    got_vs, got_vm = launch_voltages(t, 20.0)
+    assert got_vs == pytest.approx(vs, abs=1e-9)
+    assert got_vm == pytest.approx(vm, abs=1e-9)
+
+
+def test_launch_profile_tracks_field_tunable_time():
+    assert launch_voltages(30.0 - 2.5, 30.0) == pytest.approx((-6.0, -12.0))
+    assert launch_voltages(17.5, 30.0) == pytest.approx((-12.0, -24.0))
+
+
+def test_deploy_law_figure_10_8_above_threshold():
+    # omega 400 rad/s: back emf 19.64 V > 20 A * 0.177 ohm = 3.54 V -> V = 19.64 - 3.54
+    assert deploy_voltage(400.0, -20.0, R, KE) == pytest.approx(16.1)
+    # the current that voltage gives through the steady motor equation is the set current
+    v = deploy_voltage(300.0, -12.0, R, KE)
+    assert (v - KE * 300.0) / R == pytest.approx(-12.0)
+
+
+def test_deploy_law_figure_10_8_clamps_to_zero():
+    # omega 50 rad/s: back emf 2.455 V < 3.54 V -> V = 0 (regenerative driver passes -K_e*omega/R)
+    assert deploy_voltage(50.0, -20.0, R, KE) == 0.0
+    assert deploy_voltage(-100.0, -20.0, R, KE) == 0.0
+    # exactly at the threshold the thesis's strict '>' gives zero
+    assert deploy_voltage(20.0 * R / KE, -20.0, R, KE) == 0.0
+
+
+def test_stop_ramp_figure_10_12():
+    assert stop_voltages(0.0, 16.0, -12.0) == pytest.approx((16.0, -12.0))
+    assert stop_voltages(0.75, 16.0, -12.0) == pytest.approx((8.0, -6.0))
+    assert stop_voltages(1.2, -24.0, 6.0) == pytest.approx((-4.8, 1.2))
+    assert stop_voltages(1.5, 16.0, -12.0) == (0.0, 0.0)
+    # the thesis's code returns to Vold after 3 s; ours holds zero
+    assert stop_voltages(10.0, 16.0, -12.0) == (0.0, 0.0)
+
+
+def test_pi_integrates_and_resets():
+    pi = PI(1.0, 2.0)
+    assert pi.update(1.0, 0.5) == pytest.approx(1.0 + 1.0)
+    assert pi.update(1.0, 0.5) == pytest.approx(1.0 + 2.0)
+    pi.reset()
+    assert pi.integral == 0.0
+    assert pi.update(0.0, 0.5) == 0.0
+
+
+def test_pi_anti_windup_holds_integrator_while_saturated():
+    pi = PI(0.0, 10.0, -1.0, 1.0)
+    for _ in range(100):
+        pi.update(1.0, 0.1)
+    assert pi.integral <= 1.0 + 1e-9
+    assert pi.update(-0.5, 0.1) < 1.0      # unwinds at once
+
+
+def test_retrieve_loop_feedforward_and_reset():
+    loop = RetrieveCurrentLoop(0.05, 1.0, 24.0)
+    # at the set current the output is the steady-state voltage K_e*omega + R*I_set
+    v = loop.update(-5.0, -5.0, -300.0, R, KE, 0.02)
+    assert v == pytest.approx(KE * -300.0 + R * -5.0)
+    # a persistent error (current -3 A, wanted -5 A) drives the voltage further negative
+    vs = [loop.update(-5.0, -3.0, -300.0, R, KE, 0.02) for _ in range(50)]
+    assert vs[-1] < vs[0] < v
+    assert loop.pi.integral < 0
+    loop.reset()
+    assert loop.pi.integral == 0.0
+    assert loop.update(-5.0, -5.0, -300.0, R, KE, 0.02) == pytest.approx(v)
+
+
+def test_retrieve_loop_converges_on_steady_motor():
+    """Closed loop on i = (V_prev - K_e*omega)/R with a one-frame delay and a K_e 10 % off."""
+    loop = RetrieveCurrentLoop(0.05, 1.0, 24.0)
+    i, v = 0.0, 0.0
+    for _ in range(500):
+        i = (v - 1.1 * KE * -300.0) / R
+        v = loop.update(-5.0, i, -300.0, R, KE, 0.02)
+    assert i == pytest.approx(-5.0, abs=0.05)
+
+
+def test_storage_pi_holds_4_a():
+    loop = StorageCurrentLoop(0.1, 2.0, 12.0)
+    i, v = 0.0, 0.0
+    for _ in range(1000):
+        i = (v - 3.0) / 0.4615          # a drum turning with 3 V of back emf
+        v = loop.update(-4.0, i, 0.02)
+    assert i == pytest.approx(-4.0, abs=0.05)
+    assert abs(v) <= 12.0
+
+
+def test_relay_switches_at_limits_with_hysteresis():
+    r = LengthRelay(200.0, 300.0)
+    assert r.start(150.0) == PHASE_REEL_OUT
+    assert r.update(299.9) == PHASE_REEL_OUT
+    assert r.update(300.0) == PHASE_REEL_IN
+    assert r.update(250.0) == PHASE_REEL_IN
+    assert r.update(200.0) == PHASE_REEL_OUT
+    assert r.update(250.0) == PHASE_REEL_OUT
+    assert LengthRelay(200.0, 300.0).start(320.0) == PHASE_REEL_IN
+
+
+def test_pitch_schedule_figure_6_4():
+    d, r = math.radians(20), math.radians(1)
+    assert pitch_schedule(PHASE_REEL_OUT, d, r) == d
+    assert pitch_schedule(PHASE_REEL_IN, d, r) == r

@@ -1,0 +1,77 @@
+"""Each hard limit, alone, on the demand (limits.py)."""
+import pytest
+
+from kite_control.control import limits as L
+from kite_control.control.settings import ControllerSettings
+
+S = ControllerSettings()
+R, KE = S.motor_resistance_ohm, S.motor_k_e_vs_per_rad
+
+
+def x(length=250.0, omega=0.0, current=0.0, tension=50.0, battery=24.0, flying=True, launch=False):
+    return L.LimitInput(length, omega, current, tension, battery, flying, launch)
+
+
+def test_within_limits_passes_unchanged():
+    lim = L.Limits(S)
+    assert lim.apply(5.0, -3.0, x(omega=150.0)) == (5.0, -3.0, 0)
+
+
+def test_peak_current_clips_voltage_window():
+    lim = L.Limits(S)
+    # at rest, -24 V would drive -135 A; the peak limit 29 A allows V >= -29*0.177
+    v, _, flags = lim.apply(-24.0, 0.0, x(omega=0.0))
+    assert v == pytest.approx(-29.0 * R)
+    assert flags == L.LIMIT_CURRENT_PEAK
+    v, _, flags = lim.apply(0.0, 0.0, x(omega=400.0))       # braking: 0 V at 400 rad/s = -111 A
+    assert (v - KE * 400.0) / R == pytest.approx(-29.0)
+    assert flags & L.LIMIT_CURRENT_PEAK
+
+
+def test_continuous_current_i2t_lowers_limit_after_overload():
+    s = S.with_values({'thermal_time_constant_s': 10.0})
+    lim = L.Limits(s)
+    for _ in range(100):                       # 20 A for 10 s: rms filter above 12.5 A
+        lim.observe(-20.0, 0.1)
+    assert lim.rms_current_a > 12.5
+    v, _, flags = lim.apply(0.0, 0.0, x(omega=400.0))
+    assert (v - KE * 400.0) / R == pytest.approx(-12.5)
+    assert flags & L.LIMIT_CURRENT_CONT
+    for _ in range(300):                       # cools down at zero current
+        lim.observe(0.0, 0.1)
+    v, _, flags = lim.apply(0.0, 0.0, x(omega=400.0))
+    assert flags & L.LIMIT_CURRENT_PEAK and not flags & L.LIMIT_CURRENT_CONT
+
+
+def test_voltage_limited_to_battery():
+    lim = L.Limits(S)
+    v, vs, flags = lim.apply(23.0, 0.0, x(omega=470.0, battery=21.0))
+    assert v == pytest.approx(21.0)
+    assert flags == L.LIMIT_VOLTAGE
+    _, vs, flags = lim.apply(0.0, -20.0, x())
+    assert vs == -12.0 and flags == L.LIMIT_VOLTAGE
+    _, vs, flags = lim.apply(0.0, -20.0, x(launch=True))       # launch overdrive allowed
+    assert vs == -20.0 and flags == 0
+
+
+def test_cable_hard_max_brakes_payout():
+    lim = L.Limits(S)
+    v, _, flags = lim.apply(16.0, 0.0, x(length=450.0, omega=400.0))
+    assert flags & L.LIMIT_CABLE_MAX
+    assert (v - KE * 400.0) / R == pytest.approx(-29.0)     # strongest braking allowed
+
+
+def test_cable_hard_min_stops_reel_in_torque():
+    lim = L.Limits(S)
+    v, _, flags = lim.apply(-16.0, 0.0, x(length=100.0, omega=-300.0))
+    assert flags & L.LIMIT_CABLE_MIN
+    assert v == pytest.approx(KE * -300.0)                  # zero current: no pull
+
+
+def test_tension_margin_stops_pulling_only_when_flying():
+    lim = L.Limits(S)
+    v, _, flags = lim.apply(-16.0, 0.0, x(omega=-300.0, tension=2.0))
+    assert flags == L.LIMIT_TENSION_LOW
+    assert v == pytest.approx(KE * -300.0)
+    v, _, flags = lim.apply(-16.0, 0.0, x(omega=-300.0, tension=2.0, flying=False))
+    assert v == -16.0 and flags == 0

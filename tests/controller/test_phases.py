@@ -1,0 +1,221 @@
+"""The phase machine: requests accepted and refused with reasons, clocks, resets, safe reactions."""
+import math
+
+import pytest
+from statefix import glider, state
+
+from kite_control.control import limits as L
+from kite_control.control import phases as P
+from kite_control.control.relay import PHASE_REEL_IN, PHASE_REEL_OUT
+from kite_control.control.settings import ControllerSettings
+
+S = ControllerSettings()
+
+
+def machine(t=0.0, **kw):
+    pm = P.PhaseMachine(S)
+    pm.update(t, state(t=t, **kw), glider(t=t))
+    return pm
+
+
+def test_starts_in_stop_and_stop_always_accepted():
+    pm = machine()
+    assert pm.mode == P.MODE_STOP
+    assert pm.request_mode(P.MODE_STOP) == (True, 'already in STOP')
+
+
+def test_deploy_refused_with_glider_on_ground():
+    pm = P.PhaseMachine(S)
+    pm.update(0.0, state(), glider(alt=0.3))
+    ok, reason = pm.request_mode(P.MODE_DEPLOY)
+    assert not ok and 'on the ground' in reason and '0.3 m' in reason
+    assert pm.mode == P.MODE_STOP
+    assert pm.status()['last_transition_reason'] == reason
+
+
+def test_launch_refused_when_deployed_past_limit():
+    pm = P.PhaseMachine(S)
+    pm.update(0.0, state(length=250.0), glider(alt=0.0))
+    ok, reason = pm.request_mode(P.MODE_LAUNCH)
+    assert not ok and 'launch_max_cable_m' in reason and '250.0 m' in reason
+
+
+def test_launch_refused_when_airborne_and_from_other_modes():
+    pm = P.PhaseMachine(S)
+    pm.update(0.0, state(length=140.0), glider(alt=40.0))
+    ok, reason = pm.request_mode(P.MODE_LAUNCH)
+    assert not ok and 'airborne' in reason
+    assert pm.request_mode(P.MODE_DEPLOY)[0]
+    ok, reason = pm.request_mode(P.MODE_LAUNCH)
+    assert not ok and 'only from STOP' in reason
+
+
+def test_requests_refused_without_fresh_state_or_link_or_with_driver_fault():
+    pm = P.PhaseMachine(S)
+    pm.update(0.0, None, glider())
+    assert 'no winch state' in pm.request_mode(P.MODE_AUTO)[1]
+    pm.update(1.0, state(t=0.0), glider(t=1.0))
+    assert 'stale' in pm.request_mode(P.MODE_AUTO)[1]
+    pm.update(2.0, state(t=2.0), glider(t=2.0, link=False))
+    assert 'no autopilot link' in pm.request_mode(P.MODE_AUTO)[1]
+    pm.update(3.0, state(t=3.0), glider(t=3.0), driver_faults=4)
+    assert 'fault flags 0x4' in pm.request_mode(P.MODE_AUTO)[1]
+    pm.update(4.0, state(t=4.0), glider(t=4.0), driver_faults=256 | 1)      # not-armed / watchdog: ours to clear
+    assert pm.request_mode(P.MODE_AUTO)[0]
+    assert pm.request_mode(255)[1].endswith('unknown mode 255')
+    assert 'not on request' in pm.request_mode(P.MODE_FAULT)[1]
+
+
+def test_launch_profile_runs_on_mode_clock():
+    pm = P.PhaseMachine(S)
+    pm.update(100.0, state(t=100.0, length=140.0), glider(t=100.0, alt=0.0))
+    assert pm.request_mode(P.MODE_LAUNCH)[0]
+    d = pm.update(100.7, state(t=100.7, length=140.0), glider(t=100.7, alt=0.0))
+    assert pm.time_in_mode_s == pytest.approx(0.7)
+    assert d.storage_voltage_v == pytest.approx(-18.0)        # Figure 10.3 at t = 0.7 s
+    # main -11.2 V demanded; the peak-current window at rest clips it (LIMIT_CURRENT_PEAK)
+    assert d.main_voltage_v == pytest.approx(-29.0 * S.motor_resistance_ohm)
+    assert pm.limit_flags & L.LIMIT_CURRENT_PEAK
+    d = pm.update(100.1 + 5, state(t=105.1, length=140.0, speed=-5.0), glider(t=105.1, alt=20.0))
+    assert d.main_voltage_v == pytest.approx(-24.0) and d.pitch_setpoint_rad == S.pitch_launch_rad
+
+
+def test_launch_then_auto_when_done():
+    pm = P.PhaseMachine(S)
+    pm.update(0.0, state(length=140.0), glider(alt=0.0))
+    assert pm.request_mode(P.MODE_LAUNCH, after_launch=P.MODE_AUTO)[0]
+    pm.update(19.9, state(t=19.9, length=120.0), glider(t=19.9, alt=60.0))
+    assert pm.mode == P.MODE_LAUNCH
+    pm.update(20.0, state(t=20.0, length=120.0), glider(t=20.0, alt=60.0))
+    assert pm.mode == P.MODE_AUTO and pm.phase == PHASE_REEL_OUT
+    assert 'launch complete' in pm.reason and pm.time_in_mode_s == 0.0
+
+
+def test_deploy_uses_figure_10_8_and_stop_ramps_from_last_voltage():
+    pm = machine()
+    assert pm.request_mode(P.MODE_DEPLOY)[0]
+    k = S.winch_ratio_per_m
+    d = pm.update(0.02, state(t=0.02, speed=400.0 / k), glider(t=0.02))
+    assert d.main_voltage_v == pytest.approx(0.0491 * 400 - 20 * 0.177)
+    assert d.pitch_setpoint_rad == pytest.approx(math.radians(20))
+    assert pm.request_mode(P.MODE_STOP)[0]
+    v_half = (0.0491 * 400 - 20 * 0.177) / 2
+    # the winch slowed to where that voltage drives no current (else the peak limit would clip it)
+    d = pm.update(0.02 + 0.75, state(t=0.77, speed=v_half / 0.0491 / k), glider(t=0.77))
+    assert d.main_voltage_v == pytest.approx(v_half)
+    d = pm.update(2.0, state(t=2.0), glider(t=2.0))
+    assert d.main_voltage_v == 0.0 and d.storage_voltage_v == 0.0
+
+
+def test_integrators_reset_on_every_mode_change():
+    pm = machine()
+    assert pm.request_mode(P.MODE_RETRIEVE)[0]
+    for i in range(1, 30):
+        pm.update(i * 0.02, state(t=i * 0.02, speed=-2.0, current=-2.0, storage_current=0.0), glider(t=i * 0.02))
+    assert pm.retrieve_loop.pi.integral != 0.0 and pm.storage_loop.pi.integral != 0.0
+    assert pm.request_mode(P.MODE_DEPLOY)[0]
+    assert pm.retrieve_loop.pi.integral == 0.0 and pm.storage_loop.pi.integral == 0.0
+    assert pm.time_in_mode_s == 0.0
+
+
+def test_auto_relay_switches_and_counts_cycles():
+    pm = machine(length=210.0)
+    assert pm.request_mode(P.MODE_AUTO)[0]
+    assert pm.phase == PHASE_REEL_OUT
+    t, length, phases, pitches = 0.0, 210.0, [], []
+    for _ in range(3):                       # three synthetic cycles: out at 5 m/s, in at -5 m/s
+        for speed in (5.0, -5.0):
+            for _ in range(2000):
+                t += 0.02
+                length += speed * 0.02
+                d = pm.update(t, state(t=t, length=length, speed=speed, tension=100 if speed > 0 else 20,
+                                       current=-20 if speed > 0 else -5), glider(t=t))
+                phases.append(pm.phase)
+                pitches.append(d.pitch_setpoint_rad)
+                if (speed > 0 and pm.phase == PHASE_REEL_IN) or (speed < 0 and pm.phase == PHASE_REEL_OUT):
+                    break
+    assert PHASE_REEL_IN in phases
+    assert pm.accounting.count == 3                      # each return to reel-out closes a cycle
+    c = pm.status()['last_cycle']
+    assert c['cable_max_m'] >= 300.0 and c['cable_min_m'] <= 200.0
+    assert c['duration_s'] == pytest.approx(40.0, abs=0.2)
+    assert c['mech_energy_j'] == pytest.approx(100 * 5 * 20 - 20 * 5 * 20, rel=0.02)
+    assert set(pitches) == {S.pitch_deploy_rad, S.pitch_retrieve_rad}
+    assert len(pm.status()["cycles"]) == 3
+
+
+def test_stale_estimate_faults_and_ramps():
+    pm = machine()
+    assert pm.request_mode(P.MODE_DEPLOY)[0]
+    k = S.winch_ratio_per_m
+    pm.update(0.02, state(t=0.02, speed=400.0 / k), glider(t=0.02))
+    v0 = pm.demand.main_voltage_v
+    d = pm.update(1.0, state(t=0.02, speed=400.0 / k), glider(t=1.0))
+    assert pm.mode == P.MODE_FAULT and 'old' in pm.reason
+    assert pm.limit_flags & L.LIMIT_STALE_ESTIMATE
+    assert d.main_voltage_v == pytest.approx(v0)                # ramp starts from the last voltage
+    d = pm.update(1.75, None, glider(t=1.75))
+    assert d.main_voltage_v == pytest.approx(v0 / 2)
+    ok, reason = pm.request_mode(P.MODE_AUTO)
+    assert not ok and 'request STOP first' in reason
+    assert pm.request_mode(P.MODE_STOP)[0]
+
+
+def test_link_lost_holds_retrieve_current():
+    pm = machine()
+    assert pm.request_mode(P.MODE_AUTO)[0]
+    pm.update(0.02, state(t=0.02, speed=3.0), glider(t=0.02))
+    d = pm.update(0.04, state(t=0.04, speed=3.0, current=-5.0), glider(t=0.04, link=False))
+    assert pm.mode == P.MODE_FAULT and 'link lost' in pm.reason
+    w = S.winch_ratio_per_m * 3.0
+    assert d.main_voltage_v == pytest.approx(0.0491 * w - 5 * 0.177)   # retrieve law at -5 A
+    assert d.pitch_setpoint_rad == S.pitch_retrieve_rad
+    d = pm.update(0.06, state(t=0.06, speed=3.0), glider(t=0.06), driver_faults=2)   # e-stop on top
+    assert 'driver fault' in pm.reason
+
+
+def test_driver_fault_faults():
+    pm = machine()
+    assert pm.request_mode(P.MODE_RETRIEVE)[0]
+    pm.update(0.02, state(t=0.02), glider(t=0.02), driver_faults=2)
+    assert pm.mode == P.MODE_FAULT and '0x2' in pm.reason
+    assert pm.limit_flags & L.LIMIT_DRIVER_FAULT
+
+
+def test_deploy_at_hard_max_switches_to_retrieve_and_retrieve_at_min_stops():
+    pm = machine(length=440.0)
+    assert pm.request_mode(P.MODE_DEPLOY)[0]
+    pm.update(0.02, state(t=0.02, length=450.0, speed=2.0), glider(t=0.02))
+    assert pm.mode == P.MODE_RETRIEVE and 'cable_hard_max_m' in pm.reason
+    pm.update(0.04, state(t=0.04, length=100.0, speed=-2.0), glider(t=0.04))
+    assert pm.mode == P.MODE_STOP and 'cable_hard_min_m' in pm.reason
+
+
+def test_arm_only_after_accepted_request():
+    pm = machine()
+    assert not pm.arm_wanted(0.0)
+    assert pm.request_mode(P.MODE_DEPLOY)[0]
+    assert pm.arm_wanted(0.1) and not pm.arm_wanted(1.0)
+
+
+def test_adaptive_reel_out_current_follows_speed():
+    pm = machine(length=210.0)
+    assert pm.request_mode(P.MODE_ADAPTIVE)[0]
+    currents = []
+    for i, speed in enumerate([2.0] * 100 + [12.0] * 100):
+        t = 0.02 * (i + 1)
+        pm.update(t, state(t=t, length=220.0, speed=speed), glider(t=t, airspeed=22.0, alt=100.0))
+        currents.append(pm.deploy_current_now_a)
+    # slower than the target: less current (down to the minimum); faster: more, up to the peak
+    assert currents[99] < S.deploy_current_a < currents[-1]
+    assert currents[99] >= S.adaptive_min_deploy_current_a and currents[-1] <= S.main_current_peak_a
+
+
+def test_settings_refuse_bad_values_with_reason():
+    with pytest.raises(ValueError, match='cable_min_m 300 must be below cable_max_m 200'):
+        S.with_values({'cable_min_m': 300.0, 'cable_max_m': 200.0})
+    with pytest.raises(ValueError, match="'deploy_current_a' = 99.0 is out of range"):
+        S.with_values({'deploy_current_a': 99})
+    with pytest.raises(ValueError, match="unknown controller setting 'bogus'"):
+        S.with_values({'bogus': 1})
+    assert S.with_values({'pitch_retrieve_deg': -3}).pitch_retrieve_rad == pytest.approx(math.radians(-3))
