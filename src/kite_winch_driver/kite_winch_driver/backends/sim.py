@@ -1,0 +1,78 @@
+"""The sim backend: the driver on kite_sim's hardware seam topics instead of the Phidgets.
+
+In: /hw/encoder (HwEncoder, one per encoder event) and /hw/analog (HwAnalog, the InterfaceKit's
+raw readings); out: /hw/servo (HwServo) at every servo frame. The raw values go through the same
+conversions and safety code as the Phidget readings. A silent seam is caught by the driver's sensor
+timeout (FAULT_DEVICE_DETACHED).
+"""
+from __future__ import annotations
+
+from typing import Any, Mapping, Optional
+
+from kite_common.params import ParamSpec
+from kite_common.qos import STREAM
+from kite_interfaces.msg import HwAnalog, HwEncoder, HwServo
+from kite_winch_driver.backends.base import Backend, BackendError, SensorSink
+from kite_winch_driver.conversions import NEUTRAL_US
+
+
+class SimBackend(Backend):
+    name = 'sim'
+    PARAMS = (
+        ParamSpec('sim_encoder_topic', '/hw/encoder', 'sim backend: HwEncoder events in', read_only=True),
+        ParamSpec('sim_analog_topic', '/hw/analog', 'sim backend: HwAnalog readings in', read_only=True),
+        ParamSpec('sim_servo_topic', '/hw/servo', 'sim backend: HwServo pulses out', read_only=True),
+    )
+
+    def __init__(self):
+        super().__init__()
+        self._node = None
+        self._subs = []
+        self._pub = None
+        self._engaged = False
+        self._sink: Optional[SensorSink] = None
+
+    def configure(self, settings: Mapping[str, Any], sink: SensorSink, node: Optional[Any] = None) -> None:
+        if node is None:
+            raise BackendError('the sim backend needs the driver node to reach the hardware seam topics')
+        self._node, self._sink = node, sink
+        self._pub = node.create_publisher(HwServo, settings['sim_servo_topic'], STREAM)
+        self._subs = [node.create_subscription(HwEncoder, settings['sim_encoder_topic'], self._on_encoder, STREAM),
+                      node.create_subscription(HwAnalog, settings['sim_analog_topic'], self._on_analog, STREAM)]
+
+    def _on_encoder(self, msg: HwEncoder) -> None:
+        self.snapshot.position, self.snapshot.event_time_s = msg.position, msg.event_time_s
+        self._sink.on_encoder(msg.position, msg.position_change, msg.time_change_ms, msg.event_time_s)
+
+    def _on_analog(self, msg: HwAnalog) -> None:
+        s = self.snapshot
+        s.main_ratio, s.storage_ratio, s.battery_sensor_v = (msg.main_current_ratio, msg.storage_current_ratio,
+                                                             msg.battery_sensor_v)
+        self._sink.on_analog(msg.main_current_ratio, msg.storage_current_ratio, msg.battery_sensor_v)
+
+    def _publish(self, main_us: float, storage_us: float) -> None:
+        if self._pub is None:
+            return
+        msg = HwServo(main_pulse_us=float(main_us), storage_pulse_us=float(storage_us), engaged=self._engaged)
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        self._pub.publish(msg)
+
+    def activate(self) -> None:
+        self._engaged = True
+        self._publish(NEUTRAL_US, NEUTRAL_US)
+
+    def write(self, main_pulse_us: float, storage_pulse_us: float) -> None:
+        self._publish(main_pulse_us, storage_pulse_us)
+
+    def go_safe(self) -> None:
+        self._publish(NEUTRAL_US, NEUTRAL_US)
+
+    def close(self) -> None:
+        self._engaged = False
+        self._publish(NEUTRAL_US, NEUTRAL_US)
+        if self._node is not None:
+            for sub in self._subs:
+                self._node.destroy_subscription(sub)
+            if self._pub is not None:
+                self._node.destroy_publisher(self._pub)
+        self._subs, self._pub, self._node = [], None, None
