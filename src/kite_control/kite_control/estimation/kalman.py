@@ -51,6 +51,7 @@ REINIT_AFTER_REJECTS = 5       # consecutive rejected encoder events: the count 
 CLOCK_LEAK_S_PER_S = 0.01      # the device-to-receive clock offset may rise this fast (clock rate mismatch)
 INIT_SPEED_SIGMA_RADPS = 50.0
 INIT_TENSION_SIGMA_N = 150.0
+_I3 = np.eye(3)
 
 
 def _f12(a: float, dt: float) -> Tuple[float, float]:
@@ -129,7 +130,7 @@ class KalmanEstimator:
             [c * c * dt ** 4 / 8.0, c * c * dt ** 3 / 3.0, c * dt ** 2 / 2.0],
             [c * dt ** 3 / 6.0, c * dt ** 2 / 2.0, dt]])
         g = gamma * (self._kt / self._J)   # current sensor noise, held over the step
-        q += (self._sigma_i ** 2) * np.outer(g, g)
+        q += (self._sigma_i ** 2) * (g[:, None] * g)
         return q
 
     def _predict(self, dt: float, current_a: float) -> None:
@@ -147,8 +148,8 @@ class KalmanEstimator:
             return False
         gain = ph / s
         self.x = self.x + gain * nu
-        a = np.eye(3) - np.outer(gain, h)
-        self.P = a @ self.P @ a.T + r * np.outer(gain, gain)
+        a = _I3 - gain[:, None] * h
+        self.P = a @ self.P @ a.T + r * (gain[:, None] * gain)
         self.P = 0.5 * (self.P + self.P.T)
         return True
 
