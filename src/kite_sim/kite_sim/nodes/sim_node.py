@@ -1,10 +1,289 @@
-"""The sim node (minimal: comes up, reports on /diagnostics, exits cleanly)."""
+"""The sim node: steps the plant in real time and stands in for the hardware (thesis Ch 8 hardware).
+
+It publishes what the Phidgets would report (/hw/encoder, /hw/analog), takes the servo pulses
+(/hw/servo), speaks MAVLink 2 as the MP2028 (kite_sim.mavlink_emulator), publishes /sim/truth and
+offers /sim/inject_fault and /sim/reset. All physics is in kite_sim.plant; this is wiring.
+"""
+# No `from __future__ import annotations`: rclpy passes TimerInfo only to a callback whose
+# parameter is annotated with the class itself, not its name as a string.
+import math
+import time
+from typing import Optional
+
+from pymavlink import mavutil
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.timer import TimerInfo
+from std_msgs.msg import Header
+from std_srvs.srv import Trigger
+
+from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from kite_common.main import run_node
-from kite_common.minimal import MinimalNode
+from kite_common.node_params import ParamTable
+from kite_common.params import ParamSpec
+from kite_common.qos import STREAM
+from kite_interfaces.msg import HwAnalog, HwEncoder, HwServo, SimTruth
+from kite_interfaces.srv import SimFault
+from kite_sim.mavlink_emulator import EmulatorSettings, MavlinkEmulator
+from kite_sim.nodes.step_schedule import StepSchedule
+from kite_sim.nodes.truth_msg import fill_truth
+
+SPECS = [
+    ParamSpec('scenario', 'baseline', 'scenario name (src/kite_sim/scenarios) or path to a YAML file; '
+              'a change takes effect on /sim/reset'),
+    ParamSpec('set', [''], 'dotted scenario overrides, e.g. wind.speed_mps=24 (empty entries ignored); '
+              'a change takes effect on /sim/reset'),
+    ParamSpec('step_period_s', 0.01, 'fixed real-time step of the plant (physics sub-steps inside)', 0.001, 0.1),
+    ParamSpec('late_threshold_s', 0.005, 'a step that starts later than this after its due time is late',
+              0.0001, 0.1),
+    ParamSpec('analog_rate_hz', 125.0, 'InterfaceKit analog input rate on /hw/analog', 1.0, 1000.0),
+    ParamSpec('truth_rate_hz', 50.0, '/sim/truth rate', 1.0, 500.0),
+    ParamSpec('pulse_timeout_s', 0.1, 'no /hw/servo for this long: no pulses reach the Sabertooth', 0.02, 5.0),
+    ParamSpec('mavlink_url', 'udpout:127.0.0.1:14550', 'pymavlink connection of the emulated MP2028',
+              read_only=True),
+    ParamSpec('telemetry_rate_hz', 5.0, 'ATTITUDE, VFR_HUD, GLOBAL_POSITION_INT, SYS_STATUS rate (MP2028: 5 Hz)',
+              0.1, 100.0),
+    ParamSpec('release_servo', 9, 'autopilot servo number wired to the tether release', 1, 255),
+    ParamSpec('home_lat_deg', -37.47, 'latitude of the winch (default: Riddell Airfield, approximate)', -90.0, 90.0),
+    ParamSpec('home_lon_deg', 144.68, 'longitude of the winch', -180.0, 180.0),
+    ParamSpec('home_alt_m', 300.0, 'altitude of the winch above mean sea level', -500.0, 9000.0),
+    ParamSpec('start_airborne', False, 'start with the glider already flying on the tether (kite up --mode)'),
+]
+
+# SimFault.srv FAULT_* bit -> kite_sim.plant.Plant.inject_fault name
+FAULT_NAMES = {
+    SimFault.Request.FAULT_ENCODER_DROPOUT: 'encoder_dropout',
+    SimFault.Request.FAULT_STUCK_MAIN_CURRENT: 'stuck_main_current',
+    SimFault.Request.FAULT_BATTERY_SAG: 'battery_sag',
+    SimFault.Request.FAULT_LINK_LOSS: 'link_loss',
+    SimFault.Request.FAULT_GUST: 'gust',
+    SimFault.Request.FAULT_CABLE_BREAK: 'cable_break',
+    SimFault.Request.FAULT_STALL: 'stall',
+    SimFault.Request.FAULT_STORAGE_OVERSPEED: 'storage_overspeed',
+}
+
+
+def _load_plant(scenario: str, overrides, airborne: bool):
+    from kite_sim.plant import Plant
+    from kite_sim.scenario import load_scenario
+    plant = Plant(load_scenario(scenario, [o for o in overrides if o.strip()]))
+    if airborne:
+        plant.launch_airborne()
+    return plant
+
+
+class _NoPlant:
+    """Stands in while the scenario cannot be loaded: the emulator stays silent, nothing steps."""
+    active_faults = 0
+
+    def truth(self):
+        return self
+
+    def set_pitch_setpoint(self, pitch_rad):
+        pass
+
+    def release_cable(self):
+        pass
+
+
+class SimNode(Node):
+    def __init__(self):
+        super().__init__('sim')
+        self.p = ParamTable(self, SPECS, on_change=self._on_params)
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.plant = None
+        self.load_error = ''
+        self._faults = 0            # what we injected, for a plant truth without active_faults
+        self._servo: Optional[HwServo] = None
+        self._servo_rx_s = -math.inf
+        self._counts = {'encoder': 0, 'analog': 0, 'truth': 0, 'servo': 0, 'resets': 0}
+        self._start_s = time.monotonic()
+        self._sim_t0 = 0.0
+
+        self.pub_encoder = self.create_publisher(HwEncoder, '/hw/encoder', STREAM)
+        self.pub_analog = self.create_publisher(HwAnalog, '/hw/analog', STREAM)
+        self.pub_truth = self.create_publisher(SimTruth, '/sim/truth', STREAM)
+        self.create_subscription(HwServo, '/hw/servo', self._on_servo, STREAM)
+        self.create_service(SimFault, '/sim/inject_fault', self._on_fault)
+        self.create_service(Trigger, '/sim/reset', self._on_reset)
+
+        self._link = mavutil.mavlink_connection(self.p['mavlink_url'], source_system=1, source_component=1)
+        self.emulator = MavlinkEmulator(_NoPlant(), self._link, time.monotonic, self._emulator_settings())
+        self._restart_plant()
+
+        self._timers = []
+        self._make_timers()
+        self.diagnostics = Diagnostics(self, self._report, hardware_id='kite_sim')
+        self.get_logger().info(f"sim up: scenario {self.p['scenario']!r}, step {self.p['step_period_s']} s, "
+                               f"MAVLink on {self.p['mavlink_url']}")
+
+    # ---- set-up ----------------------------------------------------------------------------
+    def _emulator_settings(self) -> EmulatorSettings:
+        return EmulatorSettings(telemetry_rate_hz=self.p['telemetry_rate_hz'], home_lat_deg=self.p['home_lat_deg'],
+                                home_lon_deg=self.p['home_lon_deg'], home_alt_m=self.p['home_alt_m'],
+                                release_servo=self.p['release_servo'])
+
+    def _restart_plant(self) -> str:
+        """(Re)load the scenario; on failure keep what runs now and say why."""
+        try:
+            plant = _load_plant(self.p['scenario'], self.p['set'], self.p['start_airborne'])
+        except Exception as exc:  # a bad file, key or value: the node keeps running and reports it
+            self.load_error = f"scenario {self.p['scenario']!r} with overrides {self.p['set']!r}: {exc}"
+            self.get_logger().error(f'cannot load {self.load_error}')
+            return self.load_error
+        self.plant, self.load_error, self._faults = plant, '', 0
+        self._sim_t0 = plant.t - (time.monotonic() - self._start_s)
+        self.emulator.set_plant(plant)
+        return ''
+
+    def _make_timers(self) -> None:
+        for t in self._timers:
+            self.destroy_timer(t)
+        self.schedule = StepSchedule(self.p['step_period_s'], self.p['late_threshold_s'])
+        self._timers = [
+            self.create_timer(self.p['step_period_s'], self._on_step, clock=self._steady),
+            self.create_timer(1.0 / self.p['analog_rate_hz'], self._on_analog, clock=self._steady),
+            self.create_timer(1.0 / self.p['truth_rate_hz'], self._on_truth, clock=self._steady),
+        ]
+
+    def _on_params(self, changed) -> None:
+        if {'step_period_s', 'late_threshold_s', 'analog_rate_hz', 'truth_rate_hz'} & changed.keys():
+            self._make_timers()
+        if 'telemetry_rate_hz' in changed:
+            self.emulator.set_telemetry_rate(changed['telemetry_rate_hz'])
+        for key in ('home_lat_deg', 'home_lon_deg', 'home_alt_m', 'release_servo'):
+            if key in changed:
+                setattr(self.emulator.settings, key, changed[key])
+
+    # ---- the real-time step ------------------------------------------------------------------
+    def _on_step(self, info: TimerInfo) -> None:
+        verdict = self.schedule.record(info.expected_call_time.nanoseconds, self._steady.now().nanoseconds)
+        now = time.monotonic()
+        if self.plant is not None:
+            self._apply_pulses(now)
+            # skipped periods are stepped too, so simulated time keeps up with the wall clock
+            self.plant.step(verdict.periods * self.p['step_period_s'])
+            self._publish_encoder()
+        self.emulator.poll(now)
+
+    def _apply_pulses(self, now: float) -> None:
+        s = self._servo
+        if s is not None and s.engaged and now - self._servo_rx_s <= self.p['pulse_timeout_s']:
+            self.plant.set_pulses(s.main_pulse_us, s.storage_pulse_us)
+        else:
+            self.plant.set_pulses(None, None)  # the Sabertooth's R/C timeout stops the motors
+
+    def _header(self) -> Header:
+        return Header(stamp=self.get_clock().now().to_msg(), frame_id='winch')
+
+    def _publish_encoder(self) -> None:
+        events = self.plant.encoder_events()
+        if not events:
+            return
+        header = self._header()
+        for ev in events:
+            self.pub_encoder.publish(HwEncoder(header=header, position=int(ev.position),
+                                               position_change=int(ev.position_change),
+                                               time_change_ms=float(ev.time_change_ms),
+                                               event_time_s=float(ev.event_time_s)))
+        self._counts['encoder'] += len(events)
+
+    def _on_analog(self) -> None:
+        if self.plant is None:
+            return
+        a = self.plant.analog()
+        self.pub_analog.publish(HwAnalog(header=self._header(), main_current_ratio=float(a.main_current_ratio),
+                                         storage_current_ratio=float(a.storage_current_ratio),
+                                         battery_sensor_v=float(a.battery_sensor_v)))
+        self._counts['analog'] += 1
+
+    def _on_truth(self) -> None:
+        if self.plant is None:
+            return
+        msg = fill_truth(SimTruth(header=self._header()), self.plant.truth())
+        s = self._servo
+        if s is not None:
+            msg.main_pulse_us, msg.storage_pulse_us, msg.pulses_engaged = s.main_pulse_us, s.storage_pulse_us, s.engaged
+            msg.pulse_age_s = time.monotonic() - self._servo_rx_s
+        else:
+            msg.pulse_age_s = math.inf
+        if not hasattr(self.plant.truth(), 'active_faults'):
+            msg.active_faults = self._faults
+        self.pub_truth.publish(msg)
+        self._counts['truth'] += 1
+
+    def _on_servo(self, msg: HwServo) -> None:
+        self._servo, self._servo_rx_s = msg, time.monotonic()
+        self._counts['servo'] += 1
+
+    # ---- services --------------------------------------------------------------------------
+    def _active_faults(self) -> int:
+        return int(getattr(self.plant.truth(), 'active_faults', self._faults)) if self.plant else 0
+
+    def _on_fault(self, req: SimFault.Request, res: SimFault.Response) -> SimFault.Response:
+        name = FAULT_NAMES.get(req.fault)
+        if self.plant is None:
+            res.success, res.message = False, f'no plant running: {self.load_error}'
+        elif name is None:
+            res.success = False
+            res.message = (f'fault {req.fault} is not one FAULT_* bit: allowed ' +
+                           ', '.join(f'{b} ({n})' for b, n in FAULT_NAMES.items()))
+        elif not (math.isfinite(req.value) and math.isfinite(req.duration_s) and req.duration_s >= 0.0):
+            res.success = False
+            res.message = f'fault {name}: value {req.value} and duration_s {req.duration_s} must be finite, ' \
+                          'duration_s >= 0'
+        else:
+            try:
+                self.plant.inject_fault(name, bool(req.active), float(req.value), float(req.duration_s))
+            except (ValueError, KeyError) as exc:
+                res.success, res.message = False, f'fault {name} refused by the plant: {exc}'
+            else:
+                self._faults = (self._faults | req.fault) if req.active else (self._faults & ~req.fault)
+                verb = 'injected' if req.active else 'cleared'
+                extra = f' (value {req.value:g}, duration {req.duration_s:g} s)' if req.active else ''
+                res.success, res.message = True, f'{name} {verb}{extra}'
+                self.get_logger().warning(f'fault {res.message}')
+                self.diagnostics.publish_now()
+        res.active_faults = self._active_faults()
+        return res
+
+    def _on_reset(self, req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
+        error = self._restart_plant()
+        self._counts['resets'] += not error
+        res.success = not error
+        res.message = error or (f"scenario {self.p['scenario']!r} restarted at t = 0"
+                                + (' airborne' if self.p['start_airborne'] else ''))
+        self.get_logger().info(f'reset: {res.message}')
+        return res
+
+    # ---- diagnostics -----------------------------------------------------------------------
+    def _report(self):
+        values = dict(self.schedule.summary())
+        values.update({f'{k}_published' if k != 'servo' else 'servo_received': v for k, v in self._counts.items()})
+        c = self.emulator.counters
+        values.update({'scenario': self.p['scenario'], 'mavlink_sent': sum(c.sent.values()),
+                       'mavlink_received': sum(c.received.values()), 'mavlink_bad_data': c.bad_data,
+                       'mavlink_link_lost': self.emulator.link_lost, 'cable_released': self.emulator.released})
+        if self.plant is None:
+            return ERROR, f'no plant: {self.load_error}', values
+        truth = self.plant.truth()
+        wall = time.monotonic() - self._start_s
+        values.update({'sim_time_s': round(self.plant.t, 3), 'sim_behind_wall_s': round(wall - (self.plant.t -
+                                                                                                  self._sim_t0), 3),
+                       'events': int(getattr(truth, 'events', 0)), 'active_faults': self._active_faults(),
+                       'pulse_age_s': round(time.monotonic() - self._servo_rx_s, 3) if self._servo else 'never'})
+        frac = self.schedule.on_schedule_fraction
+        if frac < 0.999:
+            return WARN, f'behind schedule: {frac:.2%} of steps on time', values
+        return OK, f'real time: {frac:.2%} of steps on time', values
+
+    def before_exit(self) -> None:
+        self.get_logger().info('step schedule: ' + ', '.join(f'{k}={v}' for k, v in self.schedule.summary().items()))
+        self._link.close()
 
 
 def main(args=None) -> int:
-    return run_node(lambda: MinimalNode('sim', 'minimal node, capability not built yet'), args)
+    return run_node(SimNode, args)
 
 
 if __name__ == '__main__':

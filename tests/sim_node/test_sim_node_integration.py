@@ -1,0 +1,200 @@
+"""The real `sim` executable over DDS and loopback UDP: MAVLink as the MP2028, the hardware seam, services."""
+import math
+import threading
+import time
+
+import pytest
+from mavlink_peer import Gcs, free_udp_port, mavlink
+
+from kite_common.qos import STREAM
+from kite_interfaces.msg import HwAnalog, HwEncoder, HwServo, SimTruth
+from kite_interfaces.srv import SimFault
+
+from helpers.procs import start_node
+from helpers.ros import Watcher
+
+pytestmark = pytest.mark.integration
+EVENT_RELEASED = SimTruth.EVENT_RELEASED
+START_S = 40.0  # generous: the machine is shared
+
+
+class ServoFeed:
+    """Publishes /hw/servo at the 50 Hz servo frame rate from a thread, as the driver's sim backend does."""
+
+    def __init__(self, watcher: Watcher):
+        self.pub = watcher.node.create_publisher(HwServo, '/hw/servo', STREAM)
+        self.main_us, self.storage_us, self.engaged, self.running = 1500.0, 1500.0, True, False
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self):
+        while not self._stop.wait(0.02):
+            if self.running:
+                self.pub.publish(HwServo(main_pulse_us=self.main_us, storage_pulse_us=self.storage_us,
+                                         engaged=self.engaged))
+
+    def close(self):
+        self._stop.set()
+        self._thread.join(2)
+
+
+@pytest.fixture(scope='module')
+def sim():
+    port = free_udp_port()
+    gcs = Gcs(port)
+    proc = start_node('kite_sim', 'sim', '-p', f'mavlink_url:=udpout:127.0.0.1:{port}', '-p', 'start_airborne:=true',
+                      '-p', 'telemetry_rate_hz:=5.0')
+    watcher = Watcher('sim_node_test')
+    for msg_type, topic in ((SimTruth, '/sim/truth'), (HwEncoder, '/hw/encoder'), (HwAnalog, '/hw/analog')):
+        watcher.subscribe(msg_type, topic, STREAM, keep=20000)
+    from diagnostic_msgs.msg import DiagnosticArray
+    watcher.subscribe(DiagnosticArray, '/diagnostics')
+    feed = ServoFeed(watcher)
+    try:
+        assert watcher.wait_for_message('/sim/truth', START_S) is not None, proc.output()
+        yield proc, watcher, gcs, feed
+    finally:
+        feed.close()
+        watcher.close()
+        rc = proc.stop(10.0)
+        gcs.close()
+        assert rc == 0, proc.output()
+
+
+def reset(watcher):
+    from std_srvs.srv import Trigger
+    res = watcher.call(Trigger, '/sim/reset', Trigger.Request(), 10.0)
+    assert res.success, res.message
+    assert watcher.wait_for_message('/sim/truth', 10.0, where=lambda m: m.sim_time_s < 1.0 and not m.events
+                                    & EVENT_RELEASED) is not None
+
+
+def test_heartbeat_and_telemetry_decoded(sim):
+    _, watcher, gcs, _ = sim
+    hb = gcs.wait_for('HEARTBEAT', 20.0)
+    assert hb is not None
+    assert (hb.type, hb.autopilot, hb.get_srcSystem(), hb.get_srcComponent()) == (
+        mavlink.MAV_TYPE_FIXED_WING, mavlink.MAV_AUTOPILOT_GENERIC, 1, 1)
+    for kind in ('ATTITUDE', 'VFR_HUD', 'GLOBAL_POSITION_INT', 'SYS_STATUS'):
+        assert gcs.wait_for(kind, 5.0) is not None, kind
+    gcs.messages.clear()
+    t0 = time.monotonic()
+    gcs.wait_for('NEVER', 3.0)
+    rate = len(gcs.of('ATTITUDE')) / (time.monotonic() - t0)
+    assert 3.0 <= rate <= 6.5, rate
+    # position: the glider's NED position around the home position, as in /sim/truth
+    gpi, truth = gcs.of('GLOBAL_POSITION_INT')[-1], watcher.last('/sim/truth')
+    north = math.radians(gpi.lat * 1e-7 - (-37.47)) * 6378137.0
+    assert north == pytest.approx(truth.glider_position_m.x, abs=5.0)
+    assert gpi.relative_alt * 1e-3 == pytest.approx(-truth.glider_position_m.z, abs=5.0)
+
+
+def test_pitch_setpoint_changes_the_glider_pitch(sim):
+    _, watcher, gcs, _ = sim
+    reset(watcher)
+    assert gcs.wait_for('HEARTBEAT', 10.0) is not None
+    start = watcher.last('/sim/truth')
+    target = start.pitch_rad + (math.radians(12.0) if start.pitch_rad < math.radians(8.0) else -math.radians(12.0))
+    state = {}
+
+    def stream():  # the bridge streams the set-point at >= 5 Hz
+        if time.monotonic() - state.get('sent', 0.0) > 0.1:
+            gcs.send_pitch(target)
+            state['sent'] = time.monotonic()
+    got = watcher.wait_for_message('/sim/truth', 20.0, where=lambda m: abs(m.pitch_setpoint_rad - target) < 1e-6
+                                   ) if gcs.wait_for('NEVER', 1.0, step=stream) is None else None
+    assert got is not None, 'the set-point never reached the autopilot'
+
+    def moved():
+        stream()
+        now = watcher.last('/sim/truth')
+        return abs(now.pitch_rad - start.pitch_rad) >= 0.5 * abs(target - start.pitch_rad)
+    assert watcher.wait_for(moved, 20.0), (start.pitch_rad, target, watcher.last('/sim/truth').pitch_rad)
+    att = gcs.wait_for('ATTITUDE', 5.0, step=stream)
+    assert abs(att.pitch - start.pitch_rad) > 0.25 * abs(target - start.pitch_rad)
+
+
+def test_release_is_acknowledged_and_truth_shows_it(sim):
+    _, watcher, gcs, _ = sim
+    reset(watcher)
+    assert gcs.wait_for('HEARTBEAT', 10.0) is not None
+    gcs.send_servo(3)
+    ack = gcs.wait_for('COMMAND_ACK', 10.0)
+    assert ack is not None and ack.result == mavlink.MAV_RESULT_DENIED
+    assert not watcher.last('/sim/truth').events & EVENT_RELEASED
+    gcs.send_servo(9)
+    ack = gcs.wait_for('COMMAND_ACK', 10.0)
+    assert ack is not None and ack.command == mavlink.MAV_CMD_DO_SET_SERVO
+    assert ack.result == mavlink.MAV_RESULT_ACCEPTED
+    assert watcher.wait_for_message('/sim/truth', 5.0, where=lambda m: m.events & EVENT_RELEASED) is not None
+    reset(watcher)  # a reset restarts the scenario: the tether is whole again
+
+
+def test_seam_encoder_events_analog_rate_and_pulses_in_truth(sim):
+    _, watcher, _, feed = sim
+    reset(watcher)
+    feed.main_us, feed.storage_us, feed.engaged, feed.running = 1700.0, 1400.0, True, True
+    seen = watcher.wait_for_message('/sim/truth', 10.0, where=lambda m: m.pulses_engaged and m.main_pulse_us == 1700.0
+                                    and m.storage_pulse_us == 1400.0 and m.pulse_age_s < 0.1)
+    assert seen is not None
+    n_enc0, n_an0, t0 = watcher.count('/hw/encoder'), watcher.count('/hw/analog'), time.monotonic()
+    assert watcher.wait_for(lambda: watcher.count('/hw/encoder') - n_enc0 >= 100, 20.0)
+    watcher.wait_for(lambda: time.monotonic() - t0 > 3.0, 5.0)
+    with watcher._lock:
+        analog = list(watcher.messages['/hw/analog'][n_an0:])
+        enc = list(watcher.messages['/hw/encoder'][n_enc0:])
+    span = (analog[-1].header.stamp.sec + analog[-1].header.stamp.nanosec * 1e-9) - (
+        analog[0].header.stamp.sec + analog[0].header.stamp.nanosec * 1e-9)
+    rate = (len(analog) - 1) / span
+    assert 0.7 * 125.0 <= rate <= 1.05 * 125.0, rate
+    for a, b in zip(enc, enc[1:], strict=False):
+        assert b.event_time_s - a.event_time_s >= 0.008 - 1e-9
+        assert b.time_change_ms >= 8.0 - 1e-6
+        assert b.position - a.position == b.position_change
+    # the pulses drive the motor: positive pulse, pay-out, counts go up
+    assert enc[-1].position > enc[0].position
+    feed.main_us = 1600.0
+    assert watcher.wait_for_message('/sim/truth', 5.0, where=lambda m: m.main_pulse_us == 1600.0) is not None
+    # no pulses: the Sabertooth stops driving, truth says so
+    feed.engaged = False
+    assert watcher.wait_for_message('/sim/truth', 5.0, where=lambda m: not m.pulses_engaged
+                                    and abs(m.main_voltage_v) < 0.5) is not None
+    feed.engaged = True
+    feed.running = False
+    assert watcher.wait_for_message('/sim/truth', 5.0, where=lambda m: m.pulse_age_s > 0.2
+                                    and abs(m.main_voltage_v) < 0.5) is not None
+
+
+def test_fault_injection_link_loss_and_refusals(sim):
+    _, watcher, gcs, _ = sim
+    reset(watcher)
+    bad = watcher.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=3, active=True), 10.0)
+    assert not bad.success and 'not one FAULT_* bit' in bad.message
+    res = watcher.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=SimFault.Request.FAULT_LINK_LOSS,
+                                                                       active=True), 10.0)
+    assert res.success and res.active_faults & SimFault.Request.FAULT_LINK_LOSS, res.message
+    assert watcher.wait_for_message('/sim/truth', 5.0, where=lambda m: m.active_faults & 8) is not None
+    gcs.wait_for('NEVER', 0.5)  # what was on its way
+    gcs.messages.clear()
+    gcs.send_servo(9)
+    assert gcs.wait_for('HEARTBEAT', 2.5) is None  # silent for more than two heartbeat periods
+    assert not watcher.last('/sim/truth').events & EVENT_RELEASED  # input ignored
+    res = watcher.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=SimFault.Request.FAULT_LINK_LOSS,
+                                                                       active=False), 10.0)
+    assert res.success and not res.active_faults & 8
+    assert gcs.wait_for('HEARTBEAT', 5.0) is not None
+
+
+def test_diagnostics_report_the_step_schedule(sim):
+    _, watcher, _, _ = sim
+
+    def ours(arr):
+        return any(s.name.endswith('sim') and any(kv.key == 'steps_on_schedule' for kv in s.values)
+                   for s in arr.status)
+    msg = watcher.wait_for_message('/diagnostics', 5.0, where=ours)
+    assert msg is not None
+    values = {kv.key: kv.value for s in msg.status if s.name.endswith('sim') for kv in s.values}
+    assert int(values['steps_scheduled']) > 100
+    assert int(values['steps_on_schedule']) + int(values['steps_late']) + int(values['steps_missed']) == \
+        int(values['steps_scheduled'])
