@@ -8,6 +8,8 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
+    # the console's page and its vendored chart library (served by the console node)
+    package_data={'kite_control': ['console/static/*.*', 'console/static/vendor/uplot/*']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

@@ -1,10 +1,215 @@
-"""The controller node (minimal: comes up, reports on /diagnostics, exits cleanly)."""
+"""The controller node: a thin shell around kite_control.control.phases.PhaseMachine.
+
+In: /winch/state (WinchState), /glider/state (GliderState), /glider/link (LinkStatus, latched),
+/winch/sensors (fault_flags). Out: /winch/command at control_rate_hz, /glider/pitch_setpoint and
+/controller/status at 10 Hz, /diagnostics at 1 Hz. Service: /controller/set_mode. Every
+ControllerSettings field is a parameter with its range, changeable at run time; start_mode
+(stop|auto|adaptive) lets `kite up --mode auto` cycle with no operator (LAUNCH first if the
+glider is on the ground).
+"""
+from __future__ import annotations
+
+from dataclasses import fields
+from typing import Optional
+
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from kite_common.main import run_node
-from kite_common.minimal import MinimalNode
+from kite_common.node_params import ParamTable
+from kite_common.params import ParamSpec
+from kite_common.qos import LATCHED, STREAM
+from kite_control.control import phases as P
+from kite_control.control.glider import GliderInfo
+from kite_control.control.settings import ControllerSettings, param_specs
+from kite_control.estimation.base import StateEstimate
+from kite_interfaces.msg import (
+    ControllerStatus,
+    CycleStats,
+    GliderState,
+    LinkStatus,
+    PitchSetpoint,
+    WinchCommand,
+    WinchSensors,
+    WinchState,
+)
+from kite_interfaces.srv import SetMode
+
+START_MODES = {'stop': None, 'auto': P.MODE_AUTO, 'adaptive': P.MODE_ADAPTIVE}
+NODE_SPECS = [
+    ParamSpec('start_mode', 'stop', 'mode to enter on its own once state and link are fresh (LAUNCH first '
+              'if the glider is on the ground)', choices=tuple(START_MODES)),
+    ParamSpec('status_rate_hz', 10.0, 'rate of /controller/status and /glider/pitch_setpoint, Hz', 5.0, 100.0),
+]
+# Any reliability on the publisher side matches a best-effort subscriber.
+INPUT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+STATE_FIELDS = [f.name for f in fields(StateEstimate) if f.name != 't_s']
+
+
+class ControllerNode(Node):
+    def __init__(self):
+        super().__init__('controller')
+        self.params = ParamTable(self, param_specs() + NODE_SPECS, on_change=self._on_params)
+        self.add_on_set_parameters_callback(self._check_relations)   # runs before the table's range check
+        settings = ControllerSettings().with_values({s.name: self.params[s.name] for s in param_specs()}) \
+            if not self._relation_problem({}) else ControllerSettings()
+        self.pm = P.PhaseMachine(settings)
+        self._state: Optional[StateEstimate] = None
+        self._glider: Optional[GliderInfo] = None
+        self._link: Optional[LinkStatus] = None
+        self._faults = 0
+        self._seq = 0
+        self._started = self.params['start_mode'] == 'stop'
+        self._last_refusal = ''
+        self.create_subscription(WinchState, '/winch/state', self._on_state, INPUT)
+        self.create_subscription(GliderState, '/glider/state', self._on_glider, INPUT)
+        self.create_subscription(LinkStatus, '/glider/link', self._on_link, LATCHED)
+        self.create_subscription(WinchSensors, '/winch/sensors', self._on_sensors, INPUT)
+        self.cmd_pub = self.create_publisher(WinchCommand, '/winch/command', STREAM)
+        self.pitch_pub = self.create_publisher(PitchSetpoint, '/glider/pitch_setpoint', STREAM)
+        self.status_pub = self.create_publisher(ControllerStatus, '/controller/status', STREAM)
+        self.create_service(SetMode, '/controller/set_mode', self._on_set_mode)
+        self.diagnostics = Diagnostics(self, self._report)
+        self._control_timer = self.create_timer(1.0 / settings.control_rate_hz, self._step)
+        self._status_timer = self.create_timer(1.0 / self.params['status_rate_hz'], self._publish_status)
+        self.get_logger().info(f'controller up: {settings.control_rate_hz:g} Hz, start_mode '
+                               f'{self.params["start_mode"]}')
+
+    # ----- parameters ---------------------------------------------------------------------------
+    def _relation_problem(self, changes: dict) -> Optional[str]:
+        values = {s.name: self.params.values[s.name] for s in param_specs()}
+        values.update({k: v for k, v in changes.items() if k in values})
+        try:
+            ControllerSettings().with_values(values)
+        except (ValueError, TypeError) as exc:
+            return str(exc)
+        return None
+
+    def _check_relations(self, params) -> SetParametersResult:
+        changes = {p.name: (float(p.value) if isinstance(p.value, int) and not isinstance(p.value, bool)
+                            and isinstance(getattr(ControllerSettings(), p.name, None), float) else p.value)
+                   for p in params}
+        problem = self._relation_problem(changes)
+        if problem:
+            self.get_logger().warning(f'refused: {problem}')
+            return SetParametersResult(successful=False, reason=problem)
+        return SetParametersResult(successful=True)
+
+    def _on_params(self, changed: dict) -> None:
+        old_rate = self.pm.settings.control_rate_hz
+        values = {s.name: self.params.values[s.name] for s in param_specs()}
+        self.pm.set_settings(ControllerSettings().with_values(values))
+        if 'start_mode' in changed:
+            self._started = changed['start_mode'] == 'stop'
+        if self.pm.settings.control_rate_hz != old_rate:
+            self._control_timer.cancel()
+            self.destroy_timer(self._control_timer)
+            self._control_timer = self.create_timer(1.0 / self.pm.settings.control_rate_hz, self._step)
+        if 'status_rate_hz' in changed:
+            self._status_timer.cancel()
+            self.destroy_timer(self._status_timer)
+            self._status_timer = self.create_timer(1.0 / changed['status_rate_hz'], self._publish_status)
+        self.get_logger().info(f'set-points changed: {changed}')
+
+    # ----- inputs -------------------------------------------------------------------------------
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_state(self, msg: WinchState) -> None:
+        # staleness is judged on arrival time in our clock, not on the sensor stamp
+        self._state = StateEstimate(t_s=self._now(), **{n: getattr(msg, n) for n in STATE_FIELDS})
+
+    def _on_glider(self, msg: GliderState) -> None:
+        link = msg.link_ok and (self._link is None or self._link.connected)
+        self._glider = GliderInfo(t_s=self._now(), link_ok=link, relative_altitude_m=msg.relative_altitude_m,
+                                  airspeed_mps=msg.airspeed_mps, pitch_rad=msg.pitch_rad)
+
+    def _on_link(self, msg: LinkStatus) -> None:
+        self._link = msg
+        if self._glider is not None and not msg.connected:
+            g = self._glider
+            self._glider = GliderInfo(g.t_s, False, g.relative_altitude_m, g.airspeed_mps, g.pitch_rad)
+
+    def _on_sensors(self, msg: WinchSensors) -> None:
+        self._faults = msg.fault_flags
+
+    # ----- control ------------------------------------------------------------------------------
+    def _ctx(self) -> P.Context:
+        return P.Context(self._now(), self._state, self._glider, self._faults)
+
+    def _autostart(self, ctx: P.Context) -> None:
+        mode = START_MODES[self.params['start_mode']]
+        ok, reason = self.pm.request_mode(mode, ctx)
+        if not ok and 'on the ground' in reason:
+            ok, reason = self.pm.request_mode(P.MODE_LAUNCH, ctx, after_launch=mode)
+        if ok:
+            self._started = True
+            self.get_logger().info(f'start_mode: {reason}')
+        elif reason != self._last_refusal:
+            self._last_refusal = reason
+            self.get_logger().info(f'start_mode waiting: {reason}')
+
+    def _step(self) -> None:
+        ctx = self._ctx()
+        if not self._started:
+            self._autostart(ctx)
+        before = self.pm.mode
+        d = self.pm.update(ctx.t_s, ctx.state, ctx.glider, ctx.driver_faults)
+        if self.pm.mode != before:
+            self.get_logger().warning(self.pm.reason) if self.pm.mode == P.MODE_FAULT else \
+                self.get_logger().info(self.pm.reason)
+            if self.pm.mode == P.MODE_FAULT:
+                self.diagnostics.publish_now()
+        self._seq += 1
+        cmd = WinchCommand(main_voltage_v=float(d.main_voltage_v), storage_voltage_v=float(d.storage_voltage_v),
+                           sequence=self._seq, arm=self.pm.arm_wanted(ctx.t_s))
+        cmd.header.stamp = self.get_clock().now().to_msg()
+        self.cmd_pub.publish(cmd)
+
+    def _on_set_mode(self, req: SetMode.Request, res: SetMode.Response) -> SetMode.Response:
+        ok, reason = self.pm.request_mode(int(req.mode), self._ctx())
+        if req.mode != P.MODE_STOP or ok:
+            self._started = True            # an operator took over: start_mode no longer applies
+        res.accepted, res.mode, res.reason = ok, self.pm.mode, reason
+        log = self.get_logger().info if ok else self.get_logger().warning
+        log(f'set_mode {P.MODE_NAMES.get(req.mode, req.mode)} from {req.origin or "?"}: {reason}')
+        return res
+
+    # ----- outputs ------------------------------------------------------------------------------
+    def _publish_status(self) -> None:
+        st = self.pm.status()
+        msg = ControllerStatus()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        for k, v in st.items():
+            if k in ('last_cycle', 'cycles'):
+                continue
+            setattr(msg, k, type(getattr(msg, k))(v))
+        msg.cycles = [_cycle(c) for c in st['cycles']]
+        msg.last_cycle = _cycle(st['last_cycle']) if st['last_cycle'] else CycleStats()
+        self.status_pub.publish(msg)
+        pitch = PitchSetpoint(pitch_rad=float(st['pitch_setpoint_rad']))
+        pitch.header.stamp = msg.header.stamp
+        self.pitch_pub.publish(pitch)
+
+    def _report(self):
+        st = self.pm.status()
+        level = ERROR if self.pm.mode == P.MODE_FAULT else (WARN if st['limit_flags'] else OK)
+        return level, f'{st["mode_name"]}: {st["last_transition_reason"]}', {
+            'mode': st['mode_name'], 'time_in_mode_s': f'{st["time_in_mode_s"]:.1f}',
+            'limit_flags': st['limit_flags'], 'cycles': st['cycle_count'], 'sequence': self._seq}
+
+
+def _cycle(c: dict) -> CycleStats:
+    m = CycleStats()
+    for k, v in c.items():
+        setattr(m, k, type(getattr(m, k))(v if v not in (float('inf'), float('-inf')) else 0.0))
+    return m
 
 
 def main(args=None) -> int:
-    return run_node(lambda: MinimalNode('controller', 'minimal node, capability not built yet'), args)
+    return run_node(ControllerNode, args)
 
 
 if __name__ == '__main__':
