@@ -1,0 +1,50 @@
+"""The Figure 9.3 test sequence run on the simulator core (kite_sim.plant, no DDS), sampled through
+the simulated Phidgets as the real winch would be: a WinchRecord for identify.py."""
+from __future__ import annotations
+
+from typing import Tuple
+
+import numpy as np
+
+from kite_control.bag import identify, test_sequence
+
+COUNT_RAD = 2 * np.pi / 4096
+
+
+def _pulse(volts: float, battery_v: float) -> float:
+    try:
+        from kite_winch_driver.conversions import pulse_from_voltage
+        return pulse_from_voltage(volts, battery_v, 1000.0, 2000.0)[0]
+    except ImportError:  # Figure 10.17: 1500 us neutral, +-500 us = +-battery voltage
+        return 1500.0 + 500.0 * max(-1.0, min(1.0, volts / battery_v))
+
+
+def run_sequence_in_sim(scenario: str = 'baseline', dt_s: float = 0.004) -> Tuple[identify.WinchRecord, float]:
+    from kite_sim.plant import Plant
+    from kite_sim.scenario import load_scenario
+    plant = Plant(load_scenario(scenario))
+    t_enc, pos, t_an, cur, t_tr, volts, tension = [], [], [], [], [], [], []
+    end = test_sequence.duration_s()
+    while plant.t < end:
+        truth = plant.truth()
+        plant.set_pulses(_pulse(test_sequence.voltage_at(plant.t), truth.battery_voltage_v), 1500.0)
+        plant.step(dt_s)
+        for ev in plant.encoder_events():
+            t_enc.append(ev.event_time_s)
+            pos.append(ev.position)
+        a = plant.analog()
+        truth = plant.truth()
+        t_an.append(plant.t)
+        cur.append(a.main_current_ratio / 0.0132 - 37.8787)  # Phidget 1122 DC conversion
+        t_tr.append(plant.t)
+        volts.append(truth.main_voltage_v)
+        tension.append(truth.tension_n)
+    tm, w = identify.speed_from_angle(np.array(t_enc), np.array(pos) * COUNT_RAD)
+    rec = identify.WinchRecord(tm, np.interp(tm, t_tr, volts), np.interp(tm, t_an, cur), w,
+                               np.interp(tm, t_tr, tension))
+    return rec, _k()
+
+
+def _k() -> float:
+    from kite_sim.winch_params import THESIS_WINCH
+    return THESIS_WINCH.k

@@ -1,0 +1,35 @@
+"""A WinchRecord (identify.py's input) from a bag: /winch/sensors for voltage, current and the
+encoder, and the tension from /sim/truth when the bag has it (the simulator) — real winches
+have no tension sensor, so the no-load test applies."""
+from __future__ import annotations
+
+import numpy as np
+
+from kite_control.bag.decode import Decoder, columns
+from kite_control.bag.identify import WinchRecord, speed_from_angle
+from kite_control.bag.mcap_reader import BagReader
+from kite_control.bag.storage import BagError
+
+SENSORS = '/winch/sensors'
+TRUTH = '/sim/truth'
+
+
+def record_from_bag(bag: BagReader, use_truth_tension: bool = True) -> WinchRecord:
+    names = {t.name: t.message_count for t in bag.topics()}
+    if not names.get(SENSORS):
+        raise BagError(f'{bag.path}: no {SENSORS} messages: record the winch driver during the test')
+    dec = Decoder(bag)
+    s = columns(bag, SENSORS, ['encoder_event_time_s', 'motor_angle_rad', 'main_current_a',
+                               'main_applied_voltage_v'], dec)
+    t_log = (s['t_ns'] - s['t_ns'][0]) * 1e-9
+    # speed from the device's own event times; placed on the receive-time axis for the rest
+    tm_dev, w = speed_from_angle(s['encoder_event_time_s'], s['motor_angle_rad'])
+    t_mid = np.interp(tm_dev, s['encoder_event_time_s'], t_log)
+    tension = None
+    if use_truth_tension and names.get(TRUTH):
+        tr = columns(bag, TRUTH, ['tension_n'], dec)
+        tension = np.interp(t_mid, (tr['t_ns'] - s['t_ns'][0]) * 1e-9, tr['tension_n'])
+    # the voltage is held between commands: take the one in force at each instant (no interpolation)
+    idx = np.clip(np.searchsorted(t_log, t_mid, side='right') - 1, 0, len(t_log) - 1)
+    return WinchRecord(t_mid, s['main_applied_voltage_v'][idx], np.interp(t_mid, t_log, s['main_current_a']),
+                       w, tension)

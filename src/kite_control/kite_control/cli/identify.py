@@ -1,0 +1,101 @@
+"""`kite identify BAG`: the winch's R, K_e, K_t, b and J from a recorded test (thesis Chapter 9),
+with the quality of each fit; `kite identify --sequence` prints the Figure 9.3 voltage steps, and
+with --run drives them on /winch/command (start the driver and the recorder, not the controller)."""
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+from kite_control.bag import test_sequence
+from kite_control.bag.storage import BagError
+
+
+def add_identify_arguments(parser) -> None:
+    parser.add_argument('bag', nargs='?', help='bag folder or .mcap file of a test run')
+    parser.add_argument('--sequence', action='store_true', help='print the Figure 9.3 test sequence')
+    parser.add_argument('--run', action='store_true', help='with --sequence: publish it on /winch/command')
+    parser.add_argument('--rate-hz', type=float, default=50.0, help='command rate for --run')
+    parser.add_argument('--gear-ratio', type=float, default=None, help='GR (default: the thesis chain 48/14)')
+    parser.add_argument('--capstan-radius-m', type=float, default=None, help='CR (default 0.021 m)')
+    parser.add_argument('--settle-s', type=float, default=0.5, help='s after a step before the motor is settled')
+    parser.add_argument('--no-tension', action='store_true', help='ignore /sim/truth tension (no-load analysis)')
+    parser.add_argument('--json', action='store_true', help='print the result as JSON')
+
+
+def _winch_ratio(args) -> float:
+    from kite_sim.winch_params import THESIS_WINCH
+    gr = args.gear_ratio or THESIS_WINCH.gear_ratio
+    cr = args.capstan_radius_m or THESIS_WINCH.capstan_radius_m
+    if gr <= 0 or cr <= 0:
+        raise ValueError(f'gear ratio {gr} and capstan radius {cr} m must be > 0')
+    return gr / cr
+
+
+def run_identify(args) -> int:
+    if args.sequence:
+        print(f'Figure 9.3 test sequence ({test_sequence.duration_s():.0f} s, storage drive off); '
+              'run with the tether off the capstan:')
+        print(test_sequence.table())
+        return _run_sequence(args) if args.run else 0
+    if not args.bag:
+        print('kite identify: give a BAG, or --sequence', file=sys.stderr)
+        return 2
+    from kite_control.bag.identify import identify
+    from kite_control.bag.mcap_reader import open_bag
+    from kite_control.bag.winch_record import record_from_bag
+    try:
+        bag = open_bag(args.bag)
+        rec = record_from_bag(bag, not args.no_tension)
+        got = identify(rec, _winch_ratio(args), args.settle_s)
+    except (BagError, ValueError) as exc:
+        print(f'kite identify: {exc}', file=sys.stderr)
+        return 2
+    for p in bag.problems:
+        print(f'kite identify: warning: {p}', file=sys.stderr)
+    if args.json:
+        print(json.dumps(got.as_dict(), indent=2))
+        return 0
+    print(f'R   = {got.resistance_ohm:.4f} ohm        (steady-state regression, eq 9.2-9.4)')
+    print(f'K_e = {got.k_e_vs_per_rad:.5f} V*s/rad')
+    print(f'K_t = {got.k_t_nm_per_a:.5f} N*m/A      (torque regression, eq 9.5)')
+    print(f'b   = {got.friction_nms_per_rad:.3e} N*m*s/rad')
+    print(f'J   = {got.inertia_kgm2:.3e} kg*m^2     (output-error fit, eq 9.1)')
+    for name, q in got.quality.items():
+        print(f'  {name}: R^2 {q["r2"]:.4f}, RMS residual {q["rms_residual"]:.4g}, {q["samples"]} samples')
+    for n in got.notes:
+        print(f'  note: {n}')
+    return 0
+
+
+def _run_sequence(args) -> int:
+    import rclpy
+    from rclpy.node import Node
+
+    from kite_common.qos import STREAM
+    from kite_interfaces.msg import WinchCommand
+    rclpy.init(args=[])
+    node = Node('kite_identify_sequence')
+    pub = node.create_publisher(WinchCommand, '/winch/command', STREAM)
+    period, seq, t0 = 1.0 / args.rate_hz, 0, time.monotonic()
+    end = test_sequence.duration_s()
+    try:
+        while True:
+            t = time.monotonic() - t0
+            volts = test_sequence.voltage_at(t)
+            msg = WinchCommand(main_voltage_v=volts, storage_voltage_v=0.0, sequence=seq, arm=(seq == 0))
+            msg.header.stamp = node.get_clock().now().to_msg()
+            pub.publish(msg)
+            seq += 1
+            if t > end:
+                break
+            time.sleep(max(0.0, t0 + seq * period - time.monotonic()))
+        print(f'kite identify: sequence done ({seq} commands); now run kite identify on the bag')
+    except KeyboardInterrupt:
+        pub.publish(WinchCommand(main_voltage_v=0.0, storage_voltage_v=0.0, sequence=seq))
+        print('kite identify: interrupted: zero volts sent', file=sys.stderr)
+        return 1
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
