@@ -11,18 +11,18 @@ import dataclasses
 import math
 from typing import Dict, Optional
 
+from rclpy.node import Node
+
 from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from kite_common.main import run_node
 from kite_common.node_params import ParamTable
 from kite_common.params import ParamSpec
 from kite_common.qos import STREAM
 from kite_common.timeutil import stamp_to_s
-from kite_interfaces.msg import WinchSensors, WinchState
-from kite_sim.winch_params import THESIS_WINCH, WinchParams
-from rclpy.node import Node
-
 from kite_control.estimation import KALMAN_SPECS, LAG_SPECS, make_estimator
 from kite_control.estimation.base import SensorSample, StateEstimate
+from kite_interfaces.msg import WinchSensors, WinchState
+from kite_sim.winch_params import THESIS_WINCH, WinchParams
 
 _M = THESIS_WINCH.main
 WINCH_SPECS = [
