@@ -27,12 +27,20 @@ from kite_control.console import frames
 from kite_control.console.auth import serve_refusal
 from kite_control.console.commands import MODE_STOP, Command, Outcome, allowed_now, record_fields
 from kite_control.console.health import HealthBook, recorder_summary
-from kite_control.console.params import (ParamInfo, check_value, info_from_descriptor, parameter_msg,
-                                         select_setpoints, value_from_msg)
+from kite_control.console.params import (
+    ParamInfo,
+    check_value,
+    info_from_descriptor,
+    parameter_msg,
+    select_setpoints,
+    value_from_msg,
+)
 from kite_control.console.server import ConsoleServer
 from kite_interfaces.msg import ControllerStatus, GliderState, LinkStatus, OperatorCommand, WinchState
 from kite_interfaces.srv import EStop, ReleaseCable, SetMode
 
+# The set-points of issue 9: deploy/retrieve/storage currents, launch time, cable-length limits, pitches.
+SETPOINT_PATTERN = r'^(deploy_current|retrieve_current|storage_current|launch_time|cable_min|cable_max|pitch_[a-z]+)_'
 SPECS = [
     ParamSpec('port', 8080, 'TCP port of the page (0: any free port, see /diagnostics)', 0, 65535, read_only=True),
     ParamSpec('bind_address', '127.0.0.1', 'address to listen on; not loopback needs token', read_only=True),
@@ -43,8 +51,8 @@ SPECS = [
     ParamSpec('command_rate_hz', 5.0, 'commands per second a page may send on average (e-stop unlimited)',
               0.5, 50.0),
     ParamSpec('controller_node', '/controller', 'node whose parameters are the set-points', read_only=True),
-    ParamSpec('setpoint_pattern', 'current|launch|cable|pitch|length',
-              'regular expression selecting the set-point parameters (empty: all writable numbers)'),
+    ParamSpec('setpoint_pattern', SETPOINT_PATTERN,
+              'regular expression selecting the set-point parameters (empty, or none matching: all writable numbers)'),
     ParamSpec('estop_service', '/winch_driver/estop', 'driver e-stop (kite_interfaces/EStop)', read_only=True),
     ParamSpec('set_mode_service', '/controller/set_mode', 'controller mode (SetMode)', read_only=True),
     ParamSpec('record_service', '/recorder/record', 'recorder start/stop (std_srvs/SetBool)', read_only=True),
@@ -68,6 +76,7 @@ class ConsoleNode(Node):
         self.controller: Optional[dict] = None
         self.winch_seq = self.glider_seq = 0
         self.recorder_values: Dict[str, str] = {}
+        self.recorder_diag: Optional[dict] = None
         self.params: Dict[str, ParamInfo] = {}
         self.params_version = 0
         self.params_sent_version = -1
@@ -158,7 +167,7 @@ class ConsoleNode(Node):
             for e in frames.diagnostic_entries(msg):
                 self.health.note_diag(e, now)
                 if e['name'].rsplit('/', 1)[-1] == 'recorder':
-                    self.recorder_values = e['values']
+                    self.recorder_values, self.recorder_diag = e['values'], e
 
     def _graph_tick(self) -> None:
         names = self.get_node_names()
@@ -213,7 +222,7 @@ class ConsoleNode(Node):
         def got(descs, fut):
             try:
                 values = [value_from_msg(v) for v in fut.result().values]
-                infos = [info_from_descriptor(d, v) for d, v in zip(descs, values)]
+                infos = [info_from_descriptor(d, v) for d, v in zip(descs, values, strict=False)]
                 chosen = select_setpoints(infos, self.p['setpoint_pattern'])
                 with self._lock:
                     self.params = {i.name: i for i in chosen}
@@ -237,7 +246,7 @@ class ConsoleNode(Node):
                 return
             with self._lock:
                 changed = False
-                for n, v in zip(names, values):
+                for n, v in zip(names, values, strict=False):
                     if n in self.params and self.params[n].value != v:
                         self.params[n].value, changed = v, True
                 if changed:
@@ -265,9 +274,7 @@ class ConsoleNode(Node):
         with self._lock:
             f = {'type': 'frame', 't': time.time(), 'winch': self.winch, 'winch_seq': self.winch_seq,
                  'glider': self.glider, 'glider_seq': self.glider_seq, 'controller': self.controller,
-                 'link': self.health.link, 'recorder': {**recorder_summary(self.recorder_values),
-                                                        'up': 'recorder' in self.health.graph,
-                                                        'values': self.recorder_values},
+                 'link': self.health.link, 'recorder': self._recorder(),
                  'health': self.health.report(now, self.replay, self.winch, self.controller),
                  'ages': {t: (None if a is None else round(a, 2)) for t in
                           ('/winch/state', '/glider/state', '/controller/status')
@@ -277,6 +284,12 @@ class ConsoleNode(Node):
                 f['params'] = self._params_json()
                 self.params_sent_version, self.params_frame_at = self.params_version, now
             return f
+
+    def _recorder(self) -> dict:
+        d = self.recorder_diag or {}
+        return {**recorder_summary(self.recorder_values, d.get('message', '')), 'level': d.get('level'),
+                'message': d.get('message', ''), 'up': 'recorder' in self.health.graph or (
+                    self.replay and bool(d)), 'service': self.record_cli.service_is_ready()}
 
     def refused(self, cmd: Optional[Command], origin: str, reason: str) -> None:
         if cmd is None:

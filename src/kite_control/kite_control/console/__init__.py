@@ -1,0 +1,4 @@
+"""The operator console: plain modules (frames, commands, parameters, auth, health) and its web server.
+
+Nothing here imports rclpy; the ROS shell is kite_control.nodes.console_node.
+"""

@@ -1,0 +1,105 @@
+"""ROS messages -> JSON-ready dicts for the page (plain Python: reads message attributes only).
+
+Values stay SI (the page converts rad to degrees for display); NaN and infinities become None
+because JSON has no spelling for them and the browser's JSON.parse would reject the frame.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Dict, List
+
+MODE_NAMES = {0: 'STOP', 1: 'LAUNCH', 2: 'DEPLOY', 3: 'RETRIEVE', 4: 'AUTO', 5: 'ADAPTIVE', 6: 'FAULT'}
+PHASE_NAMES = {0: '', 1: 'REEL-OUT', 2: 'REEL-IN'}
+# ControllerStatus LIMIT_* bits, as the operator reads them.
+LIMIT_NAMES = {
+    1: 'cable at minimum length', 2: 'cable at maximum length', 4: 'main current at peak limit',
+    8: 'main current at continuous limit', 16: 'tension low', 32: 'voltage demand clipped',
+    64: 'winch state stale', 128: 'autopilot link lost', 256: 'driver fault',
+}
+LEVEL_NAMES = {0: 'ok', 1: 'warn', 2: 'error', 3: 'stale'}
+
+
+def num(v) -> Any:
+    if v is None:
+        return None
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def stamp_s(header) -> float:
+    return header.stamp.sec + header.stamp.nanosec * 1e-9
+
+
+def winch_frame(m) -> Dict[str, Any]:
+    """kite_interfaces/WinchState."""
+    return {
+        'stamp': stamp_s(m.header), 'estimator': m.estimator, 'valid': bool(m.valid),
+        'cable_length_m': num(m.cable_length_m), 'cable_speed_mps': num(m.cable_speed_mps),
+        'cable_accel_mps2': num(m.cable_accel_mps2), 'motor_speed_radps': num(m.motor_speed_radps),
+        'tension_n': num(m.tension_n), 'main_current_a': num(m.main_current_a),
+        'storage_current_a': num(m.storage_current_a), 'battery_voltage_v': num(m.battery_voltage_v),
+        'main_voltage_v': num(m.main_applied_voltage_v), 'storage_voltage_v': num(m.storage_applied_voltage_v),
+        'mech_power_w': num(m.mech_power_w), 'elec_power_w': num(m.elec_power_generated_w),
+        'mech_energy_j': num(m.mech_energy_j), 'elec_energy_j': num(m.elec_energy_generated_j),
+    }
+
+
+def glider_frame(m) -> Dict[str, Any]:
+    """kite_interfaces/GliderState."""
+    return {
+        'stamp': stamp_s(m.header), 'link_ok': bool(m.link_ok),
+        'roll_rad': num(m.roll_rad), 'pitch_rad': num(m.pitch_rad), 'yaw_rad': num(m.yaw_rad),
+        'pitch_setpoint_rad': num(m.pitch_setpoint_rad), 'airspeed_mps': num(m.airspeed_mps),
+        'altitude_m': num(m.relative_altitude_m), 'altitude_msl_m': num(m.altitude_m),
+        'groundspeed_mps': num(m.groundspeed_mps), 'climb_rate_mps': num(m.climb_rate_mps),
+        'heading_deg': num(m.heading_deg), 'battery_voltage_v': num(m.battery_voltage_v),
+    }
+
+
+def cycle_frame(c) -> Dict[str, Any]:
+    """kite_interfaces/CycleStats."""
+    return {
+        'index': int(c.index), 'start_time_s': num(c.start_time_s), 'duration_s': num(c.duration_s),
+        'mech_energy_j': num(c.mech_energy_j), 'elec_energy_j': num(c.elec_energy_generated_j),
+        'mean_mech_power_w': num(c.mean_mech_power_w), 'mean_elec_power_w': num(c.mean_elec_power_w),
+        'efficiency': num(c.efficiency), 'cable_min_m': num(c.cable_min_m), 'cable_max_m': num(c.cable_max_m),
+    }
+
+
+def limit_names(flags: int) -> List[str]:
+    return [text for bit, text in LIMIT_NAMES.items() if flags & bit]
+
+
+def controller_frame(m) -> Dict[str, Any]:
+    """kite_interfaces/ControllerStatus."""
+    cycles = [cycle_frame(c) for c in m.cycles if c.index > 0]
+    if not cycles and m.last_cycle.index > 0:
+        cycles = [cycle_frame(m.last_cycle)]
+    return {
+        'stamp': stamp_s(m.header), 'mode': int(m.mode),
+        'mode_name': m.mode_name or MODE_NAMES.get(int(m.mode), str(m.mode)),
+        'phase': PHASE_NAMES.get(int(m.phase), ''), 'time_in_mode_s': num(m.time_in_mode_s),
+        'pitch_setpoint_rad': num(m.pitch_setpoint_rad), 'main_voltage_cmd_v': num(m.main_voltage_cmd_v),
+        'storage_voltage_cmd_v': num(m.storage_voltage_cmd_v), 'cycle_count': int(m.cycle_count),
+        'cycles': cycles, 'limit_flags': int(m.limit_flags), 'limits': limit_names(int(m.limit_flags)),
+        'reason': m.last_transition_reason,
+    }
+
+
+def link_frame(m) -> Dict[str, Any]:
+    """kite_interfaces/LinkStatus."""
+    return {
+        'connected': bool(m.connected), 'heartbeat_age_s': num(m.last_heartbeat_age_s),
+        'messages': int(m.messages_received), 'bad_crc': int(m.bad_crc), 'bad_frames': int(m.bad_frames),
+        'unknown_ids': int(m.unknown_ids), 'url': m.fcu_url,
+    }
+
+
+def diagnostic_entries(array) -> List[Dict[str, Any]]:
+    """diagnostic_msgs/DiagnosticArray -> one dict per status, named by node (leading '/' dropped)."""
+    out = []
+    for s in array.status:
+        level = s.level if isinstance(s.level, int) else int.from_bytes(s.level, 'little')
+        out.append({'name': s.name.lstrip('/'), 'level': LEVEL_NAMES.get(level, 'error'), 'message': s.message,
+                    'values': {kv.key: kv.value for kv in s.values}})
+    return out
