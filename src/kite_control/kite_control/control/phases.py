@@ -321,6 +321,9 @@ class PhaseMachine:
         s = self.settings
         acc = self.accounting
         last = acc.last.as_dict() if acc.last else None
+        if self.mode != MODE_ADAPTIVE:        # ADAPTIVE reports what it chose, the rest the settings
+            self.deploy_current_now_a, self.retrieve_current_now_a = s.deploy_current_a, s.retrieve_current_a
+            self.pitch_deploy_now_rad, self.pitch_retrieve_now_rad = s.pitch_deploy_rad, s.pitch_retrieve_rad
         return {
             'mode': self.mode, 'phase': self.phase, 'mode_name': MODE_NAMES[self.mode],
             'time_in_mode_s': self.time_in_mode_s,

@@ -158,10 +158,11 @@ class ControllerNode(Node):
         before = self.pm.mode
         d = self.pm.update(ctx.t_s, ctx.state, ctx.glider, ctx.driver_faults)
         if self.pm.mode != before:
-            self.get_logger().warning(self.pm.reason) if self.pm.mode == P.MODE_FAULT else \
-                self.get_logger().info(self.pm.reason)
             if self.pm.mode == P.MODE_FAULT:
+                self.get_logger().warning(self.pm.reason)
                 self.diagnostics.publish_now()
+            else:
+                self.get_logger().info(self.pm.reason)
         self._seq += 1
         cmd = WinchCommand(main_voltage_v=float(d.main_voltage_v), storage_voltage_v=float(d.storage_voltage_v),
                            sequence=self._seq, arm=self.pm.arm_wanted(ctx.t_s))
@@ -173,8 +174,11 @@ class ControllerNode(Node):
         if req.mode != P.MODE_STOP or ok:
             self._started = True            # an operator took over: start_mode no longer applies
         res.accepted, res.mode, res.reason = ok, self.pm.mode, reason
-        log = self.get_logger().info if ok else self.get_logger().warning
-        log(f'set_mode {P.MODE_NAMES.get(req.mode, req.mode)} from {req.origin or "?"}: {reason}')
+        text = f'set_mode {P.MODE_NAMES.get(req.mode, req.mode)} from {req.origin or "?"}: {reason}'
+        if ok:
+            self.get_logger().info(text)
+        else:
+            self.get_logger().warning(text)
         return res
 
     # ----- outputs ------------------------------------------------------------------------------
