@@ -19,8 +19,12 @@ from mcap.stream_reader import StreamReader
 from kite_control.bag.storage import EXTENSION, BagError, BagMessage, TopicInfo
 
 MAGIC = b'\x89MCAP0\r\n'
-# What a cut-off or damaged file raises inside the mcap library (zstd/lz4 errors are ValueError-like).
-_READ_ERRORS = (McapError, struct.error, ValueError, RuntimeError, EOFError, KeyError)
+try:
+    from zstandard import ZstdError
+except ImportError:  # no zstd: chunks compressed with it are refused by the mcap library instead
+    ZstdError = McapError
+# What a cut-off or damaged file raises inside the mcap library (lz4 raises RuntimeError).
+_READ_ERRORS = (McapError, ZstdError, struct.error, ValueError, RuntimeError, EOFError, KeyError)
 
 
 def _check_file(path: str) -> None:

@@ -121,9 +121,7 @@ def _watch(runs, probe, duration_s: float) -> int:
             print(f'kite up: {r.spec.name} died (exit {r.proc.returncode}); last lines of its log:')
             print(processes.tail(r.log_path), flush=True)
             if r.spec.required:
-                alive = {x.spec.name for x in runs if x.alive}
-                for line in probe.make_safe(f'kite up: {r.spec.name} died', 'controller' in alive,
-                                            'winch_driver' in alive):
+                for line in probe.make_safe(f'kite up: {r.spec.name} died'):
                     print(f'kite up: {line}', flush=True)
                 return 1
             print(f'kite up: {r.spec.name} is not required: carrying on without it', flush=True)
