@@ -1,0 +1,137 @@
+"""Glider aerodynamics: the Aerosonde (AeroSim) linear derivatives with flaps and spoilers (thesis 5.3).
+
+Data: /work/shared/docs/aerosonde.md (AeroSim `aerosondeconfig`; thesis Tables 4.1, 5.1, 7.2). Body axes
+(x forward, y right, z down). Coefficients are linear in alpha, beta, the surface deflections and the
+non-dimensional rates (q c/2V, p b/2V, r b/2V); the drag polar is CD0 + (CL - CLmind)^2 / (pi e AR).
+As AeroSim does, the coefficient inputs are clamped to the model's validity (alpha -0.1..0.3 rad, beta
++-0.5 rad, airspeed 15..50 m/s for the rate terms); the caller is told when it is outside (stall below
+15 m/s is an event). Spoiler s in 0..1: lift * (1 - s), drag * (1 + s) (thesis 5.3: 100 % = zero lift,
+double drag, linear between). Not modelled: the CL_alpha_dot / Cm_alpha_dot terms (they need alpha-dot;
+small at the slow motions of tethered flight) and the aerodynamic-centre offset from the CG (0.0135 m).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+RHO_KG_M3 = 1.225          # sea-level ISA air density
+ALPHA_MIN, ALPHA_MAX = -0.1, 0.3
+BETA_MAX = 0.5
+V_MIN, V_MAX = 15.0, 50.0  # AeroSim's airspeed validity; below V_MIN the thesis flags a stall
+
+
+@dataclass(frozen=True)
+class GliderParams:
+    label: str
+    mass_kg: float
+    span_m: float
+    chord_m: float
+    area_m2: float
+    jx: float
+    jy: float
+    jz: float
+    jxz: float
+    cl0: float = 0.23
+    cl_alpha: float = 5.6106
+    cl_flap: float = 0.74
+    cl_elev: float = 0.13
+    cl_q: float = 7.9543
+    cd0: float = 0.0434
+    cl_mind: float = 0.23
+    cd_flap: float = 0.1467
+    cd_elev: float = 0.0135
+    cd_ail: float = 0.0302
+    cd_rud: float = 0.0303
+    oswald: float = 0.75
+    cy_beta: float = -0.83
+    cy_ail: float = -0.075
+    cy_rud: float = 0.1914
+    cm0: float = 0.135
+    cm_alpha: float = -2.7397
+    cm_flap: float = 0.0467
+    cm_elev: float = -0.9918
+    cm_q: float = -38.2067
+    cl_beta: float = -0.13     # rolling moment coefficients (C_l)
+    cl_ail_roll: float = -0.1695
+    cl_rud_roll: float = 0.0024
+    cl_p: float = -0.5051
+    cl_r: float = 0.2519
+    cn_beta: float = 0.0726
+    cn_ail: float = 0.0108
+    cn_rud: float = -0.0693
+    cn_p: float = -0.069
+    cn_r: float = -0.0946
+
+    @property
+    def aspect_ratio(self) -> float:
+        return self.span_m * self.span_m / self.area_m2
+
+
+# Thesis Chapters 4-6: the Aerosonde with the empty mass 8.5 kg and its inertias (Table 5.1).
+AEROSONDE = GliderParams(label='aerosonde (AeroSim, 8.5 kg, thesis Table 5.1)', mass_kg=8.5,
+                         span_m=2.8956, chord_m=0.189941, area_m2=0.55,
+                         jx=0.7795, jy=1.122, jz=1.752, jxz=0.1211)
+
+
+def _spirit100() -> GliderParams:
+    """Spirit 100 (Table 9.1 geometry and mass) with the Aerosonde's coefficients: a SCALED stand-in.
+
+    The thesis's identified Spirit derivatives (Table 9.4) disagree between methods and made its
+    simulations unstable, so the Aerosonde coefficients are kept and the inertias scaled by
+    mass * length^2 (span for roll and yaw, chord for pitch).
+    """
+    a, m, b, c = AEROSONDE, 2.08, 2.52, 0.246
+    sm, sb, sc = m / a.mass_kg, (b / a.span_m) ** 2, (c / a.chord_m) ** 2
+    return replace(a, label='spirit100 (Table 9.1 geometry, Aerosonde coefficients SCALED)', mass_kg=m,
+                   span_m=b, chord_m=c, area_m2=0.615, jx=a.jx * sm * sb, jy=a.jy * sm * sc,
+                   jz=a.jz * sm * sb, jxz=a.jxz * sm * sb)
+
+
+SPIRIT100 = _spirit100()
+PRESETS = {'aerosonde': AEROSONDE, 'spirit100': SPIRIT100}
+
+
+def _clamp(x: float, lo: float, hi: float) -> float:
+    return lo if x < lo else (hi if x > hi else x)
+
+
+def aero_body(g: GliderParams, u: float, v: float, w: float, p: float, q: float, r: float,
+              elev: float, ail: float, rud: float, flap: float, spoiler: float):
+    """Aerodynamic force and moment in body axes for air-relative body velocity (u, v, w).
+
+    Returns (fx, fy, fz, mx, my, mz, airspeed, alpha, beta, lift, in_range).
+    """
+    va2 = u * u + v * v + w * w
+    va = math.sqrt(va2)
+    if va < 1e-6:
+        return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
+    alpha = math.atan2(w, u)
+    beta = math.asin(_clamp(v / va, -1.0, 1.0))
+    in_range = (ALPHA_MIN <= alpha <= ALPHA_MAX and -BETA_MAX <= beta <= BETA_MAX and V_MIN <= va <= V_MAX)
+    a = _clamp(alpha, ALPHA_MIN, ALPHA_MAX)
+    bt = _clamp(beta, -BETA_MAX, BETA_MAX)
+    vr = _clamp(va, V_MIN, V_MAX)
+    qc = q * g.chord_m / (2.0 * vr)
+    pb = p * g.span_m / (2.0 * vr)
+    rb = r * g.span_m / (2.0 * vr)
+    cl = g.cl0 + g.cl_alpha * a + g.cl_flap * flap + g.cl_elev * elev + g.cl_q * qc
+    dcl = cl - g.cl_mind
+    cd = (g.cd0 + dcl * dcl / (math.pi * g.oswald * g.aspect_ratio) + g.cd_flap * abs(flap)
+          + g.cd_elev * abs(elev) + g.cd_ail * abs(ail) + g.cd_rud * abs(rud))
+    cl *= 1.0 - spoiler   # thesis 5.3 spoilers
+    cd *= 1.0 + spoiler
+    cy = g.cy_beta * bt + g.cy_ail * ail + g.cy_rud * rud
+    qs = 0.5 * RHO_KG_M3 * va2 * g.area_m2
+    lift, drag, side = qs * cl, qs * cd, qs * cy
+    ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
+    # wind axes -> body axes (drag along -airspeed, lift perpendicular in the x-z plane)
+    fx = -drag * ca * cb - side * ca * sb + lift * sa
+    fy = -drag * sb + side * cb
+    fz = -drag * sa * cb - side * sa * sb - lift * ca
+    c_roll = g.cl_beta * bt + g.cl_ail_roll * ail + g.cl_rud_roll * rud + g.cl_p * pb + g.cl_r * rb
+    c_m = g.cm0 + g.cm_alpha * a + g.cm_flap * flap + g.cm_elev * elev + g.cm_q * qc
+    c_n = g.cn_beta * bt + g.cn_ail * ail + g.cn_rud * rud + g.cn_p * pb + g.cn_r * rb
+    mx = qs * g.span_m * c_roll
+    my = qs * g.chord_m * c_m
+    mz = qs * g.span_m * c_n
+    return fx, fy, fz, mx, my, mz, va, alpha, beta, lift, in_range

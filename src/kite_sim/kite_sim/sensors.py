@@ -1,0 +1,116 @@
+"""The Phidgets as the driver sees them (thesis 8.7, DESIGN.md section 4).
+
+Encoder: HighSpeed Encoder 1047 on the main motor shaft, a 1024-cycle quadrature disc = 4096 counts per
+motor revolution; it reports a position-change event at most every 8 ms (its 125 Hz data interval),
+and only when the position changed, with the counts and the ms since the previous event.
+Analog: InterfaceKit 8/8/8 inputs; 1122 30 A current sensor: ratio = (A + 37.8787) * 0.0132 (the
+inverse of the datasheet's A = ratio / 0.0132 - 37.8787); 1135 voltage divider: volts = V * 0.0681 + 2.5.
+Gaussian noise (the thesis found the measurements noisy, 8.8) and quantisation to the ADC step
+(10-bit-like: 0.001 of ratio, 5 mV; assumed), clamped to the sensor's 0..1 ratio / 0..5 V range.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import List, NamedTuple, Optional
+
+import numpy as np
+
+from kite_sim.winch_params import COUNTS_PER_REV
+
+ENCODER_INTERVAL_S = 0.008        # 1047: position-change events no closer than 8 ms
+RATIO_PER_A, RATIO_OFFSET_A = 0.0132, 37.8787   # 1122 DC
+VOLT_PER_V, VOLT_OFFSET_V = 0.0681, 2.5         # 1135
+TWO_PI = 2.0 * math.pi
+
+
+class EncoderEvent(NamedTuple):
+    position: int            # accumulated counts
+    position_change: int     # counts since the previous event
+    time_change_ms: float    # ms since the previous event
+    event_time_s: float      # device time of this event
+
+
+class AnalogReading(NamedTuple):
+    main_current_ratio: float
+    storage_current_ratio: float
+    battery_sensor_v: float
+
+
+def counts_from_angle(angle_rad: float, counts_per_rev: int = COUNTS_PER_REV) -> int:
+    return math.floor(angle_rad / TWO_PI * counts_per_rev)
+
+
+def ratio_from_current(current_a: float) -> float:
+    """1122 voltage ratio for a current (noise-free, unquantised)."""
+    return (current_a + RATIO_OFFSET_A) * RATIO_PER_A
+
+
+def sensor_volts_from_voltage(voltage_v: float) -> float:
+    """1135 output volts for a battery voltage (noise-free, unquantised)."""
+    return voltage_v * VOLT_PER_V + VOLT_OFFSET_V
+
+
+class Encoder:
+    """Samples the motor angle on the 8 ms grid and emits an event when the count changed."""
+
+    def __init__(self, counts_per_rev: int = COUNTS_PER_REV, interval_s: float = ENCODER_INTERVAL_S):
+        self.cpr, self.interval_s = counts_per_rev, interval_s
+        self.reported = 0            # position as last reported
+        self.last_event_s = 0.0
+        self.dropout = False
+        self.pending: List[EncoderEvent] = []
+
+    def reset_to(self, angle_rad: float, t_s: float) -> None:
+        self.reported = counts_from_angle(angle_rad, self.cpr)
+        self.last_event_s = t_s
+
+    def sample(self, t_s: float, angle_rad: float) -> Optional[EncoderEvent]:
+        pos = counts_from_angle(angle_rad, self.cpr)
+        if self.dropout or pos == self.reported:
+            return None
+        ev = EncoderEvent(pos, pos - self.reported, (t_s - self.last_event_s) * 1000.0, t_s)
+        self.reported, self.last_event_s = pos, t_s
+        self.pending.append(ev)
+        return ev
+
+    def take(self) -> List[EncoderEvent]:
+        out, self.pending = self.pending, []
+        return out
+
+
+@dataclass(frozen=True)
+class AnalogParams:
+    current_noise_a: float = 0.25
+    voltage_noise_v: float = 0.05
+    ratio_step: float = 0.001
+    volts_step: float = 0.005
+    seed: int = 7
+
+
+def quantise(x: float, step: float, lo: float, hi: float) -> float:
+    if step > 0.0:
+        x = round(x / step) * step
+    return lo if x < lo else (hi if x > hi else x)
+
+
+class AnalogSensors:
+    def __init__(self, params: AnalogParams = AnalogParams()):
+        self.p = params
+        self._rng = np.random.default_rng(params.seed)
+        self.stuck_main: Optional[float] = None   # stuck_main_current fault: frozen ratio
+        self.last: Optional[AnalogReading] = None
+
+    def read(self, main_a: float, storage_a: float, battery_v: float) -> AnalogReading:
+        p = self.p
+        n = self._rng.standard_normal(3) if (p.current_noise_a > 0 or p.voltage_noise_v > 0) else (0, 0, 0)
+        rm = quantise(ratio_from_current(main_a + p.current_noise_a * float(n[0])), p.ratio_step, 0.0, 1.0)
+        rs = quantise(ratio_from_current(storage_a + p.current_noise_a * float(n[1])), p.ratio_step, 0.0, 1.0)
+        vb = quantise(sensor_volts_from_voltage(battery_v + p.voltage_noise_v * float(n[2])), p.volts_step, 0.0, 5.0)
+        if self.stuck_main is not None:
+            rm = self.stuck_main
+        self.last = AnalogReading(rm, rs, vb)
+        return self.last
+
+    def stick_main(self, stuck: bool) -> None:
+        self.stuck_main = (self.last.main_current_ratio if self.last else ratio_from_current(0.0)) if stuck else None

@@ -1,0 +1,32 @@
+# Thesis Table 6.4 row (Figure 6.2 series): wind 22 m/s, gear 3.43, retrieve 5 A, deploy 20 A,
+# retrieve pitch 1 deg. The thesis reports 111 W mechanical, 70 W electrical (63% efficiency).
+# As in the thesis's Chapter 6 model the storage drum is left out; cable limits are not given
+# there and are our choice.
+description: thesis Table 6.4 - 22 m/s, gear 3.43, retrieve 5 A, deploy 20 A, retrieve pitch 1 deg
+duration_s: 300
+sim:
+  step_s: 0.01
+  start: airborne
+wind:
+  speed_mps: 22
+  seed: 1
+winch:
+  gear_ratio: 3.43
+  storage_drum: false
+glider:
+  preset: aerosonde
+  airborne_length_m: 100
+  airborne_theta_deg: 40
+  pitch_setpoint_deg: 20
+controller:
+  mode: auto
+  deploy_current_a: 20
+  retrieve_current_a: 5
+  storage_current_a: 0
+  deploy_pitch_deg: 20
+  retrieve_pitch_deg: 1
+  min_cable_m: 80
+  max_cable_m: 160
+  thesis_mech_w: 111
+  thesis_elec_w: 70
+estimator: lag
