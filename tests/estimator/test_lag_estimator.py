@@ -30,9 +30,16 @@ def test_constant_speed_ramp_gives_speed_position_lag_and_winch_equation_tension
     # the position lag filter lags a ramp by its time constant
     assert v * last.t_s - last.cable_length_m == pytest.approx(v * 0.02, abs=2 * count_m)
     assert abs(last.cable_accel_mps2) < 0.05
-    m, k = THESIS_WINCH.main, THESIS_WINCH.k
-    expected_t = k * (m.friction_nms_per_rad * k * v - m.k_t_nm_per_a * i)  # eq 3.26 with zero acceleration
+    w = THESIS_WINCH
+    m, st, k = w.main, w.storage, w.k
+    ks = w.storage_pulley_ratio / w.drum_radius_empty_m
+    # eq 3.26 with zero acceleration, and the storage drum's 1 A pulling on the cable behind the capstan
+    expected_t = (k * (m.friction_nms_per_rad * k * v - m.k_t_nm_per_a * i)
+                  + ks * (st.friction_nms_per_rad * ks * v - st.k_t_nm_per_a * 1.0))
     assert last.tension_n == pytest.approx(expected_t, abs=0.5)
+    uncoupled = LagEstimator(storage_coupled=False)
+    last_u = [uncoupled.update(s) for s in ramp_samples(v, 3.0, i)][-1]
+    assert last_u.tension_n == pytest.approx(k * (m.friction_nms_per_rad * k * v - m.k_t_nm_per_a * i), abs=0.5)
     assert last.valid and not outs[0].valid
     assert last.estimator == 'lag'
 

@@ -3,7 +3,8 @@
 State x = [theta (motor angle, rad), omega (rad/s), T (tether tension, N)], pay-out positive.
 Model (eq 3.23 with the lumped load of eq 3.26, DESIGN.md section 4):
     theta' = omega
-    J omega' = K_t i + T/k - b omega + w_torque     (i: the measured main current, an input)
+    J omega' = K_t i + K_st i_s + T/k - b omega + w_torque   (measured currents as inputs; i_s: the
+                                                 storage drum behind the capstan, winch_model.ShaftModel)
     T' = w_tension                                   (random walk: the glider's pull is not modelled)
 Measurements:
   - the encoder angle at its device event time (irregular; late events are referred back through the
@@ -11,13 +12,14 @@ Measurements:
   - optionally V_applied - R i = K_e omega (eq 3.24, quasi-static: L/R ~ 2 ms), a speed measurement that
     is independent of the encoder and anchors the speed when the encoder is still.
 The discretisation is exact for the linear model over each (irregular) step; updates are in Joseph form
-and the covariance is re-symmetrised, so it stays symmetric positive definite.
+and the covariance is re-symmetrised, so it stays symmetric positive definite. Plain floats, no random
+numbers and no clock: the same samples give the same estimates bit for bit.
 """
 from __future__ import annotations
 
 import math
 from collections import deque
-from typing import Optional, Tuple
+from typing import List, Optional, Tuple
 
 import numpy as np
 
@@ -25,7 +27,7 @@ from kite_common.params import ParamSpec
 from kite_control.estimation.base import SensorSample, StateEstimate
 from kite_control.estimation.energy import EnergyMeter, elec_power_generated_w, mech_power_w
 from kite_control.estimation.lag_filter import LagFilter
-from kite_control.estimation.winch_model import motor_angle_rad
+from kite_control.estimation.winch_model import ShaftModel, motor_angle_rad
 from kite_sim.winch_params import COUNTS_PER_REV, THESIS_WINCH, WinchParams
 
 COUNT_RAD = 2.0 * math.pi / COUNTS_PER_REV
@@ -43,6 +45,7 @@ KALMAN_SPECS = [
     ParamSpec('reset_gap_s', 1.0, 're-initialise after a gap between samples longer than this, s', 0.01, 3600.0),
     ParamSpec('current_tau_s', 0.02, 'lag filter on the reported currents (display, acceleration), s', 0.001, 10.0),
     ParamSpec('battery_tau_s', 0.5, 'lag filter on the reported battery voltage, s', 0.001, 100.0),
+    ParamSpec('storage_coupled', True, 'the storage drum pulls on the cable behind the capstan (as the sim)'),
     ParamSpec('valid_speed_sigma_radps', 20.0, 'estimate valid once the speed uncertainty is below this, rad/s',
               0.01, 1e4),
 ]
@@ -51,7 +54,22 @@ REINIT_AFTER_REJECTS = 5       # consecutive rejected encoder events: the count 
 CLOCK_LEAK_S_PER_S = 0.01      # the device-to-receive clock offset may rise this fast (clock rate mismatch)
 INIT_SPEED_SIGMA_RADPS = 50.0
 INIT_TENSION_SIGMA_N = 150.0
-_I3 = np.eye(3)
+
+Mat = List[List[float]]
+
+
+def _ab(a: Mat, b: Mat) -> Mat:
+    return [[a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j] for j in range(3)] for i in range(3)]
+
+
+def _abt(a: Mat, b: Mat) -> Mat:
+    """a @ b.T"""
+    return [[a[i][0] * b[j][0] + a[i][1] * b[j][1] + a[i][2] * b[j][2] for j in range(3)] for i in range(3)]
+
+
+def _sym(p: Mat) -> Mat:
+    """Exactly symmetric: the mean of p and its transpose (rounding would otherwise break the symmetry)."""
+    return [[p[i][j] if i == j else 0.5 * (p[i][j] + p[j][i]) for j in range(3)] for i in range(3)]
 
 
 def _f12(a: float, dt: float) -> Tuple[float, float]:
@@ -69,12 +87,12 @@ class KalmanEstimator:
                  current_noise_a: float = 0.3, torque_noise_nm_sqrts: float = 0.02,
                  tension_walk_n_per_sqrts: float = 300.0, voltage_noise_v: float = 1.0, gate_sigma: float = 6.0,
                  max_late_s: float = 0.25, reset_gap_s: float = 1.0, current_tau_s: float = 0.02,
-                 battery_tau_s: float = 0.5, valid_speed_sigma_radps: float = 20.0):
+                 battery_tau_s: float = 0.5, storage_coupled: bool = True, valid_speed_sigma_radps: float = 20.0):
         self.winch = winch
-        m = winch.main
-        self._J, self._kt, self._ke, self._b, self._r = (m.inertia_kgm2, m.k_t_nm_per_a, m.k_e_vs_per_rad,
-                                                        m.friction_nms_per_rad, m.resistance_ohm)
-        self._k = winch.k
+        self.model = mod = ShaftModel.from_winch(winch, storage_coupled)
+        self._J, self._kt, self._kst, self._ke, self._b, self._r = (mod.inertia, mod.k_t, mod.k_st, mod.k_e,
+                                                                    mod.friction, mod.resistance)
+        self._k = mod.k
         self._a = self._b / self._J          # 1/s, viscous decay of the speed
         self._c = 1.0 / (self._k * self._J)  # rad/s^2 per N of tension
         # encoder: uniform quantisation (q^2/12) plus extra noise
@@ -96,10 +114,10 @@ class KalmanEstimator:
 
     # -- bookkeeping ---------------------------------------------------------------------------------
     def reset(self) -> None:
-        self.x: Optional[np.ndarray] = None
-        self.P: Optional[np.ndarray] = None
+        self._x: Optional[List[float]] = None
+        self._P: Optional[Mat] = None
         self._t: Optional[float] = None
-        self._i_prev = 0.0
+        self._u_prev = 0.0
         self._offset: Optional[float] = None      # receive time - device time of encoder events, s
         self._offset_t: Optional[float] = None
         self._last_event: Optional[Tuple[float, int]] = None
@@ -111,60 +129,80 @@ class KalmanEstimator:
             f.reset()
         self._energy.reset()
 
-    def covariance(self) -> np.ndarray:
-        return self.P.copy()
+    @property
+    def x(self) -> np.ndarray:
+        """State [theta rad, omega rad/s, T N] (a copy)."""
+        return np.array(self._x)
 
-    # -- model ---------------------------------------------------------------------------------------
-    def _transition(self, dt: float) -> Tuple[np.ndarray, np.ndarray]:
-        """Phi and the input column (per unit of K_t i / J) of the exact discretisation over dt."""
+    @property
+    def P(self) -> np.ndarray:
+        """Its covariance (a copy)."""
+        return np.array(self._P)
+
+    def covariance(self) -> np.ndarray:
+        return self.P
+
+    # -- model (3x3 in plain floats: a tenth of numpy's per-call cost at this size) ----------------------
+    def _transition(self, dt: float) -> Tuple[Mat, List[float]]:
+        """Phi and the input column (per unit of drive torque / J) of the exact discretisation over dt."""
         f1, f2 = _f12(self._a, dt)
         e = 1.0 - self._a * f1
-        phi = np.array([[1.0, f1, self._c * f2], [0.0, e, self._c * f1], [0.0, 0.0, 1.0]])
-        return phi, np.array([f2, f1, 0.0])
-
-    def _process_noise(self, dt: float, gamma: np.ndarray) -> np.ndarray:
         c = self._c
-        q = np.array([[dt ** 3 / 3.0, dt ** 2 / 2.0, 0.0], [dt ** 2 / 2.0, dt, 0.0], [0.0, 0.0, 0.0]]) * self._q_w
-        q += self._q_t * np.array([
-            [c * c * dt ** 5 / 20.0, c * c * dt ** 4 / 8.0, c * dt ** 3 / 6.0],
-            [c * c * dt ** 4 / 8.0, c * c * dt ** 3 / 3.0, c * dt ** 2 / 2.0],
-            [c * dt ** 3 / 6.0, c * dt ** 2 / 2.0, dt]])
-        g = gamma * (self._kt / self._J)   # current sensor noise, held over the step
-        q += (self._sigma_i ** 2) * (g[:, None] * g)
-        return q
+        return [[1.0, f1, c * f2], [0.0, e, c * f1], [0.0, 0.0, 1.0]], [f2, f1, 0.0]
 
-    def _predict(self, dt: float, current_a: float) -> None:
+    def _process_noise(self, dt: float, gamma: List[float]) -> Mat:
+        c, qw, qt = self._c, self._q_w, self._q_t
+        d2, d3 = dt * dt, dt * dt * dt
+        d4, d5 = d3 * dt, d3 * d2
+        qi = (self._sigma_i ** 2) * (self._kt ** 2 + self._kst ** 2) / (self._J * self._J)
+        g0, g1 = gamma[0], gamma[1]   # current sensor noise of both drives, held over the step
+        q00 = qw * d3 / 3.0 + qt * c * c * d5 / 20.0 + qi * g0 * g0
+        q01 = qw * d2 / 2.0 + qt * c * c * d4 / 8.0 + qi * g0 * g1
+        q11 = qw * dt + qt * c * c * d3 / 3.0 + qi * g1 * g1
+        q02, q12, q22 = qt * c * d3 / 6.0, qt * c * d2 / 2.0, qt * dt
+        return [[q00, q01, q02], [q01, q11, q12], [q02, q12, q22]]
+
+    def _predict(self, dt: float, torque_nm: float) -> None:
         phi, gamma = self._transition(dt)
-        self.x = phi @ self.x + gamma * (self._kt * current_a / self._J)
-        self.P = phi @ self.P @ phi.T + self._process_noise(dt, gamma)
-        self.P = 0.5 * (self.P + self.P.T)
+        u = torque_nm / self._J
+        x = self._x
+        self._x = [phi[i][0] * x[0] + phi[i][1] * x[1] + phi[i][2] * x[2] + gamma[i] * u for i in range(3)]
+        q = self._process_noise(dt, gamma)
+        p = _abt(_ab(phi, self._P), phi)
+        self._P = _sym([[p[i][j] + q[i][j] for j in range(3)] for i in range(3)])
 
-    def _update(self, z: float, h: np.ndarray, z_pred: float, r: float) -> bool:
+    def _update(self, z: float, h: List[float], z_pred: float, r: float) -> bool:
         """Scalar update in Joseph form; False (and no change) if the innovation fails the gate."""
-        ph = self.P @ h
-        s = float(h @ ph) + r
+        p = self._P
+        ph = [p[i][0] * h[0] + p[i][1] * h[1] + p[i][2] * h[2] for i in range(3)]
+        s = h[0] * ph[0] + h[1] * ph[1] + h[2] * ph[2] + r
         nu = z - z_pred
         if nu * nu > self._gate2 * s:
             return False
-        gain = ph / s
-        self.x = self.x + gain * nu
-        a = _I3 - gain[:, None] * h
-        self.P = a @ self.P @ a.T + r * (gain[:, None] * gain)
-        self.P = 0.5 * (self.P + self.P.T)
+        gain = [v / s for v in ph]
+        self._x = [self._x[i] + gain[i] * nu for i in range(3)]
+        a = [[(1.0 if i == j else 0.0) - gain[i] * h[j] for j in range(3)] for i in range(3)]
+        apa = _abt(_ab(a, p), a)
+        self._P = _sym([[apa[i][j] + r * gain[i] * gain[j] for j in range(3)] for i in range(3)])
         return True
+
+    def _h_dot_x(self, h: List[float]) -> float:
+        x = self._x
+        return h[0] * x[0] + h[1] * x[1] + h[2] * x[2]
 
     def _init_state(self, s: SensorSample) -> None:
         omega = (s.main_applied_voltage_v - self._r * s.main_current_a) / self._ke if self._use_voltage else 0.0
-        tension = max(0.0, self._k * (self._b * omega - self._kt * s.main_current_a))  # eq 3.24 / 3.26
-        self.x = np.array([motor_angle_rad(s.encoder_count), omega, tension])
-        self.P = np.diag([self._r_enc, INIT_SPEED_SIGMA_RADPS ** 2, INIT_TENSION_SIGMA_N ** 2])
+        tension = max(0.0, self.model.tension(omega, 0.0, s.main_current_a, s.storage_current_a))  # eq 3.26
+        self._x = [motor_angle_rad(s.encoder_count), omega, tension]
+        self._P = [[self._r_enc, 0.0, 0.0], [0.0, INIT_SPEED_SIGMA_RADPS ** 2, 0.0],
+                   [0.0, 0.0, INIT_TENSION_SIGMA_N ** 2]]
         self._last_event = (s.encoder_event_time_s, s.encoder_count)
         self._recent_events.clear()
         self._recent_events.append(self._last_event)
         self._rejects = 0
 
     # -- measurements --------------------------------------------------------------------------------
-    def _encoder(self, s: SensorSample, current_a: float) -> None:
+    def _encoder(self, s: SensorSample, torque_nm: float) -> None:
         event = (s.encoder_event_time_s, s.encoder_count)
         if event in self._recent_events:
             self.stats['encoder_repeats'] += 1   # the same event again: no new information
@@ -189,7 +227,7 @@ class KalmanEstimator:
         # the angle at the event time: referred back through the model by late_s (exact, as _transition)
         phi, gamma = self._transition(-late_s)
         h = phi[0]
-        z_pred = float(h @ self.x) + gamma[0] * self._kt * current_a / self._J
+        z_pred = self._h_dot_x(h) + gamma[0] * torque_nm / self._J
         if self._update(z, h, z_pred, self._r_enc):
             self.stats['encoder_updates'] += 1
             self._rejects = 0
@@ -201,9 +239,9 @@ class KalmanEstimator:
             self._init_state(s)
 
     def _voltage(self, s: SensorSample) -> None:
-        h = np.array([0.0, self._ke, 0.0])  # eq 3.24: V - R i = K_e omega
+        h = [0.0, self._ke, 0.0]  # eq 3.24: V - R i = K_e omega
         z = s.main_applied_voltage_v - self._r * s.main_current_a
-        if self._update(z, h, float(h @ self.x), self._r_volt):
+        if self._update(z, h, self._h_dot_x(h), self._r_volt):
             self.stats['voltage_updates'] += 1
         else:
             self.stats['voltage_rejected'] += 1
@@ -211,20 +249,21 @@ class KalmanEstimator:
     # -- the estimator interface ---------------------------------------------------------------------
     def update(self, s: SensorSample) -> StateEstimate:
         dt = None if self._t is None else s.t_s - self._t
-        if self.x is None or (dt is not None and dt > self._reset_gap_s):
-            if self.x is not None:
+        if self._x is None or (dt is not None and dt > self._reset_gap_s):
+            if self._x is not None:
                 self.stats['reinits'] += 1
                 self._offset = None
             self._init_state(s)
             self._t = s.t_s
-            self._i_prev = s.main_current_a
+            self._u_prev = self.model.drive_torque(s.main_current_a, s.storage_current_a)
         else:
+            u = self.model.drive_torque(s.main_current_a, s.storage_current_a)
             if dt > 0.0:
-                # the current between two samples taken as the mean of both (first-order hold)
-                self._predict(dt, 0.5 * (self._i_prev + s.main_current_a))
+                # the torque between two samples taken as the mean of both (first-order hold)
+                self._predict(dt, 0.5 * (self._u_prev + u))
                 self._t = s.t_s
-            self._i_prev = s.main_current_a
-            self._encoder(s, s.main_current_a)
+            self._u_prev = u
+            self._encoder(s, u)
             if self._use_voltage:
                 self._voltage(s)
         return self._estimate(s, dt if dt is not None else 0.0)
@@ -234,9 +273,9 @@ class KalmanEstimator:
         i_main = self._main_i.update(s.main_current_a, step)
         i_storage = self._storage_i.update(s.storage_current_a, step)
         v_batt = self._battery.update(s.battery_voltage_v, step)
-        theta, omega, tension_state = (float(v) for v in self.x)
+        theta, omega, tension_state = self._x
         k = self._k
-        omega_dot = (self._kt * i_main + tension_state / k - self._b * omega) / self._J  # eq 3.23
+        omega_dot = (self.model.drive_torque(i_main, i_storage) + tension_state / k - self._b * omega) / self._J
         speed = omega / k
         tension = max(0.0, tension_state)
         p_mech = mech_power_w(tension, speed)
@@ -248,4 +287,4 @@ class KalmanEstimator:
             storage_current_a=i_storage, battery_voltage_v=v_batt, main_applied_voltage_v=s.main_applied_voltage_v,
             storage_applied_voltage_v=s.storage_applied_voltage_v, mech_power_w=p_mech,
             elec_power_generated_w=p_elec, mech_energy_j=e_mech, elec_energy_generated_j=e_elec,
-            valid=self.stats['encoder_updates'] >= 2 and float(self.P[1, 1]) < self._valid_sigma2)
+            valid=self.stats['encoder_updates'] >= 2 and self._P[1][1] < self._valid_sigma2)

@@ -11,7 +11,7 @@ from kite_common.params import ParamSpec
 from kite_control.estimation.base import SensorSample, StateEstimate
 from kite_control.estimation.energy import EnergyMeter, elec_power_generated_w, mech_power_w
 from kite_control.estimation.lag_filter import LagDifferentiator, LagFilter
-from kite_control.estimation.winch_model import cable_length_m, tension_from_motor
+from kite_control.estimation.winch_model import ShaftModel, cable_length_m
 from kite_sim.winch_params import THESIS_WINCH, WinchParams
 
 # The thesis gives the structure, not the values; these smooth the sim's sensor noise at 125 Hz.
@@ -22,6 +22,7 @@ LAG_SPECS = [
     ParamSpec('accel_tau_s', 0.1, 'lag differentiator of the speed (acceleration), s', 0.001, 10.0),
     ParamSpec('current_tau_s', 0.05, 'lag filter on the two motor currents, s', 0.001, 10.0),
     ParamSpec('battery_tau_s', 0.5, 'lag filter on the battery voltage, s', 0.001, 100.0),
+    ParamSpec('storage_coupled', True, 'the storage drum pulls on the cable behind the capstan (as the sim)'),
     ParamSpec('valid_after_s', 0.3, 'estimate flagged valid this long after the first sample, s', 0.0, 100.0),
 ]
 
@@ -31,8 +32,10 @@ class LagEstimator:
 
     def __init__(self, winch: WinchParams = THESIS_WINCH, position_tau_s: float = 0.02,
                  derivative_tau_s: float = 0.05, speed_tau_s: float = 0.05, accel_tau_s: float = 0.1,
-                 current_tau_s: float = 0.05, battery_tau_s: float = 0.5, valid_after_s: float = 0.3):
+                 current_tau_s: float = 0.05, battery_tau_s: float = 0.5, storage_coupled: bool = True,
+                 valid_after_s: float = 0.3):
         self.winch = winch
+        self.model = ShaftModel.from_winch(winch, storage_coupled)
         self._position = LagFilter(position_tau_s)
         self._speed_d = LagDifferentiator(derivative_tau_s)
         self._speed = LagFilter(speed_tau_s)
@@ -69,7 +72,7 @@ class LagEstimator:
         i_storage = self._storage_i.update(s.storage_current_a, dt)
         v_batt = self._battery.update(s.battery_voltage_v, dt)
         k = self.winch.k
-        tension = max(0.0, tension_from_motor(self.winch, k * v, k * a, i_main))  # eq 3.26
+        tension = max(0.0, self.model.tension(k * v, k * a, i_main, i_storage))  # eq 3.26
         p_mech = mech_power_w(tension, v)
         p_elec = elec_power_generated_w(s.main_applied_voltage_v, i_main)
         e_mech, e_elec = self._energy.update(s.t_s, p_mech, p_elec)

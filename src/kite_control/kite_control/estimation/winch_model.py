@@ -1,13 +1,20 @@
-"""The winch equations the estimators share (thesis 3.2, pay-out positive as DESIGN.md section 4)."""
+"""The winch equations the estimators share (thesis 3.2, pay-out positive as DESIGN.md section 4).
+
+Everything is referred to the main motor shaft (omega = k l_dot, eq 3.25). With the storage drum
+coupled to the cable (the simulator's model, and a real capstan: the storage side holds the cable taut
+behind it), the storage motor adds its torque and its inertia and friction through k_s / k, where
+k_s = pulley ratio / drum radius is its rad per m of cable.
+"""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from kite_sim.winch_params import COUNTS_PER_REV, WinchParams
 
 try:  # the driver's conversion is the one source of truth for counts -> metres
     from kite_winch_driver.conversions import cable_length_from_counts as _driver_length
-except ImportError:  # driver area not built yet: same formula locally (eq 3.25)
+except ImportError:  # driver package not installed: the same formula locally (eq 3.25)
     _driver_length = None
 
 
@@ -22,9 +29,30 @@ def cable_length_m(counts: int, winch: WinchParams) -> float:
     return motor_angle_rad(counts) / winch.k
 
 
-def tension_from_motor(winch: WinchParams, omega_radps: float, omega_dot_radps2: float,
-                       current_a: float) -> float:
-    """T = k (J omega_dot - K_t i + b omega): eq 3.26 in the pay-out-positive convention."""
-    m = winch.main
-    return winch.k * (m.inertia_kgm2 * omega_dot_radps2 - m.k_t_nm_per_a * current_a
-                      + m.friction_nms_per_rad * omega_radps)
+@dataclass(frozen=True)
+class ShaftModel:
+    """J omega_dot = K_t i + K_st i_s + T/k - b omega at the main motor shaft (eq 3.23 with eq 3.26's load)."""
+    k: float           # rad of motor per m of cable
+    inertia: float     # J (+ J_s (k_s/k)^2), kg m^2
+    friction: float    # b (+ b_s (k_s/k)^2), N m s
+    k_t: float         # main torque constant, N m / A
+    k_st: float        # storage torque at the main shaft per A of storage current, N m / A (0: uncoupled)
+    k_e: float         # main back-emf constant, V s / rad
+    resistance: float  # main armature resistance, ohm
+
+    @classmethod
+    def from_winch(cls, winch: WinchParams, storage_coupled: bool = True) -> 'ShaftModel':
+        m, s, k = winch.main, winch.storage, winch.k
+        ratio = (winch.storage_pulley_ratio / winch.drum_radius_empty_m) / k if storage_coupled else 0.0
+        return cls(k=k, inertia=m.inertia_kgm2 + s.inertia_kgm2 * ratio * ratio,
+                   friction=m.friction_nms_per_rad + s.friction_nms_per_rad * ratio * ratio,
+                   k_t=m.k_t_nm_per_a, k_st=s.k_t_nm_per_a * ratio, k_e=m.k_e_vs_per_rad,
+                   resistance=m.resistance_ohm)
+
+    def drive_torque(self, main_a: float, storage_a: float) -> float:
+        return self.k_t * main_a + self.k_st * storage_a
+
+    def tension(self, omega_radps: float, omega_dot_radps2: float, main_a: float, storage_a: float = 0.0) -> float:
+        """T = k (J omega_dot - K_t i + b omega) (eq 3.26, pay-out positive), less the storage motor's pull."""
+        return self.k * (self.inertia * omega_dot_radps2 - self.drive_torque(main_a, storage_a)
+                         + self.friction * omega_radps)
