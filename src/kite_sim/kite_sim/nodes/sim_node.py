@@ -6,19 +6,23 @@ offers /sim/inject_fault and /sim/reset. All physics is in kite_sim.plant; this 
 """
 # No `from __future__ import annotations`: rclpy passes TimerInfo only to a callback whose
 # parameter is annotated with the class itself, not its name as a string.
+import gc
 import math
+import sys
 import time
 from typing import Optional
 
+import rclpy
 from pymavlink import mavutil
 from rclpy.clock import Clock, ClockType
+from rclpy.executors import ExternalShutdownException
+from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.node import Node
 from rclpy.timer import TimerInfo
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
 from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
-from kite_common.main import run_node
 from kite_common.node_params import ParamTable
 from kite_common.params import ParamSpec
 from kite_common.qos import STREAM
@@ -278,12 +282,33 @@ class SimNode(Node):
         return OK, f'real time: {frac:.2%} of steps on time', values
 
     def before_exit(self) -> None:
-        self.get_logger().info('step schedule: ' + ', '.join(f'{k}={v}' for k, v in self.schedule.summary().items()))
+        # stderr, not the logger: after SIGINT the context (and /rosout) is already shut down
+        print('[sim] step schedule: ' + ', '.join(f'{k}={v}' for k, v in self.schedule.summary().items()),
+              file=sys.stderr, flush=True)
         self._link.close()
 
 
 def main(args=None) -> int:
-    return run_node(SimNode, args)
+    """kite_common.main.run_node, but spun by rclpy's events executor: it costs the node less than half
+    the CPU of the default executor and keeps the step schedule far better on a loaded machine
+    (docs/perf/sim_node.md). Same contract: exit 0 on SIGINT/SIGTERM, before_exit() first."""
+    rclpy.init(args=args if args is not None else sys.argv)
+    node = None
+    try:
+        node = SimNode()
+        gc.freeze()  # start-up objects out of the collector's way: shorter pauses while stepping
+        executor = EventsExecutor()
+        executor.add_node(node)
+        while rclpy.ok():  # spin_once, not spin: back in Python often enough to see SIGINT/SIGTERM
+            executor.spin_once(timeout_sec=0.2)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.before_exit()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
 
 
 if __name__ == '__main__':
