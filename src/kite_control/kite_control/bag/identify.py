@@ -26,6 +26,8 @@ class WinchRecord:
     voltage_v: np.ndarray        # applied main-drive voltage, + pay-out
     current_a: np.ndarray        # main current, + pay-out
     speed_radps: np.ndarray      # motor speed, + pay-out
+    # external force on the cable at the capstan, N, + pay-out: the tether tension plus any other
+    # drive on the same cable (the storage drum); None for the no-load test
     tension_n: Optional[np.ndarray] = None
 
 
@@ -54,9 +56,10 @@ def _quality(y: np.ndarray, fit: np.ndarray) -> Dict[str, float]:
     return {'r2': _r2(y, fit), 'rms_residual': float(np.sqrt(np.mean((y - fit) ** 2))), 'samples': int(len(y))}
 
 
-def settled_mask(t_s: np.ndarray, voltage_v: np.ndarray, settle_s: float) -> np.ndarray:
-    """True where the voltage has not changed for settle_s (the motor is at equilibrium)."""
-    changed = np.concatenate([[True], np.abs(np.diff(voltage_v)) > 1e-6])
+def settled_mask(t_s: np.ndarray, voltage_v: np.ndarray, settle_s: float, step_v: float = 0.25) -> np.ndarray:
+    """True where the voltage has not stepped (by more than step_v: battery sag moves it a little
+    all the time) for settle_s, so the motor is at equilibrium."""
+    changed = np.concatenate([[True], np.abs(np.diff(voltage_v)) > step_v])
     last_change = np.maximum.accumulate(np.where(changed, t_s, -np.inf))
     return (t_s - last_change) >= settle_s
 

@@ -19,15 +19,20 @@ def _pulse(volts: float, battery_v: float) -> float:
         return 1500.0 + 500.0 * max(-1.0, min(1.0, volts / battery_v))
 
 
-def run_sequence_in_sim(scenario: str = 'baseline', dt_s: float = 0.004) -> Tuple[identify.WinchRecord, float]:
+def run_sequence_in_sim(scenario: str = 'baseline', dt_s: float = 0.004,
+                        loaded: bool = True) -> Tuple[identify.WinchRecord, float]:
+    """loaded: the storage drive steps through test_sequence.STORAGE_LOAD_V, a known load."""
     from kite_sim.plant import Plant
     from kite_sim.scenario import load_scenario
     plant = Plant(load_scenario(scenario))
+    plant.release_cable()  # the no-load test: nothing on the cable but the storage drum behind the capstan
     t_enc, pos, t_an, cur, t_tr, volts, tension = [], [], [], [], [], [], []
     end = test_sequence.duration_s()
     while plant.t < end:
         truth = plant.truth()
-        plant.set_pulses(_pulse(test_sequence.voltage_at(plant.t), truth.battery_voltage_v), 1500.0)
+        vb = truth.battery_voltage_v
+        storage_v = test_sequence.storage_voltage_at(plant.t) if loaded else 0.0
+        plant.set_pulses(_pulse(test_sequence.voltage_at(plant.t), vb), _pulse(storage_v, vb))
         plant.step(dt_s)
         for ev in plant.encoder_events():
             t_enc.append(ev.event_time_s)
@@ -38,11 +43,18 @@ def run_sequence_in_sim(scenario: str = 'baseline', dt_s: float = 0.004) -> Tupl
         cur.append(a.main_current_ratio / 0.0132 - 37.8787)  # Phidget 1122 DC conversion
         t_tr.append(plant.t)
         volts.append(truth.main_voltage_v)
-        tension.append(truth.tension_n)
+        # the cable's pull on the capstan other than the main motor: tension plus the storage drive
+        tension.append(truth.tension_n + storage_force_per_a() * truth.storage_current_a)
     tm, w = identify.speed_from_angle(np.array(t_enc), np.array(pos) * COUNT_RAD)
     rec = identify.WinchRecord(tm, np.interp(tm, t_tr, volts), np.interp(tm, t_an, cur), w,
                                np.interp(tm, t_tr, tension))
     return rec, _k()
+
+
+def storage_force_per_a() -> float:
+    """N of cable pull per A of storage current: k_s K_t,s with k_s = pulley ratio / drum radius."""
+    from kite_sim.winch_params import THESIS_WINCH as W
+    return W.storage_pulley_ratio / W.drum_radius_empty_m * W.storage.k_t_nm_per_a
 
 
 def _k() -> float:

@@ -47,6 +47,19 @@ def voltage_at(t_s: float, sequence: List[Tuple[float, float]] = FIGURE_9_3) -> 
     return 0.0
 
 
+# Loaded variant: the storage drive holds these voltages in turn, one per step, as a brake or a
+# pull of known force on the cable (k_s K_t,s i_s) so that K_t separates from b and J.
+STORAGE_LOAD_V = (0.0, 4.0, -4.0)
+
+
+def storage_voltage_at(t_s: float, sequence: List[Tuple[float, float]] = FIGURE_9_3,
+                       pattern: Tuple[float, ...] = STORAGE_LOAD_V) -> float:
+    for n, s in enumerate(steps(sequence)):
+        if s.start_s <= t_s < s.end_s:
+            return pattern[n % len(pattern)]
+    return 0.0
+
+
 def table(sequence: List[Tuple[float, float]] = FIGURE_9_3) -> str:
     lines = ['| start s | end s | main drive V |', '| ---: | ---: | ---: |']
     lines += [f'| {s.start_s:.1f} | {s.end_s:.1f} | {s.main_voltage_v:+.1f} |' for s in steps(sequence)]

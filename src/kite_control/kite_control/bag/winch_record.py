@@ -8,6 +8,7 @@ import numpy as np
 from kite_control.bag.decode import Decoder, columns
 from kite_control.bag.identify import WinchRecord, speed_from_angle
 from kite_control.bag.mcap_reader import BagReader
+from kite_control.bag.sim_test import storage_force_per_a
 from kite_control.bag.storage import BagError
 
 SENSORS = '/winch/sensors'
@@ -20,7 +21,7 @@ def record_from_bag(bag: BagReader, use_truth_tension: bool = True) -> WinchReco
         raise BagError(f'{bag.path}: no {SENSORS} messages: record the winch driver during the test')
     dec = Decoder(bag)
     s = columns(bag, SENSORS, ['encoder_event_time_s', 'motor_angle_rad', 'main_current_a',
-                               'main_applied_voltage_v'], dec)
+                               'main_applied_voltage_v', 'storage_current_a'], dec)
     t_log = (s['t_ns'] - s['t_ns'][0]) * 1e-9
     # speed from the device's own event times; placed on the receive-time axis for the rest
     tm_dev, w = speed_from_angle(s['encoder_event_time_s'], s['motor_angle_rad'])
@@ -29,6 +30,8 @@ def record_from_bag(bag: BagReader, use_truth_tension: bool = True) -> WinchReco
     if use_truth_tension and names.get(TRUTH):
         tr = columns(bag, TRUTH, ['tension_n'], dec)
         tension = np.interp(t_mid, (tr['t_ns'] - s['t_ns'][0]) * 1e-9, tr['tension_n'])
+        # the storage drum pulls on the same cable (the sim couples it): a known load as well
+        tension = tension + storage_force_per_a() * np.interp(t_mid, t_log, s['storage_current_a'])
     # the voltage is held between commands: take the one in force at each instant (no interpolation)
     idx = np.clip(np.searchsorted(t_log, t_mid, side='right') - 1, 0, len(t_log) - 1)
     return WinchRecord(t_mid, s['main_applied_voltage_v'][idx], np.interp(t_mid, t_log, s['main_current_a']),
