@@ -68,6 +68,7 @@ def _shade(ax, bands) -> None:
 
 def _figure(path: str, title: str, t: np.ndarray, series, ylabel: str, bands) -> None:
     fig, ax = plt.subplots(figsize=(10, 3.6))
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.14, top=0.9)  # no tight_layout: one draw, not two
     _shade(ax, bands)
     for values, label in series:
         ax.plot(t, values, lw=1.0, label=label)
@@ -76,8 +77,7 @@ def _figure(path: str, title: str, t: np.ndarray, series, ylabel: str, bands) ->
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
     ax.legend(loc='upper right', fontsize=7, ncol=4)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    fig.savefig(path, dpi=90)
     plt.close(fig)
 
 
