@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import cached_property
+from math import asin, atan2, cos, sin, sqrt
 
 RHO_KG_M3 = 1.225          # sea-level ISA air density
 ALPHA_MIN, ALPHA_MAX = -0.1, 0.3
@@ -66,6 +68,11 @@ class GliderParams:
     def aspect_ratio(self) -> float:
         return self.span_m * self.span_m / self.area_m2
 
+    @cached_property
+    def k_induced(self) -> float:
+        """1 / (pi e AR) of the drag polar."""
+        return 1.0 / (math.pi * self.oswald * self.aspect_ratio)
+
 
 # Thesis Chapters 4-6: the Aerosonde with the empty mass 8.5 kg and its inertias (Table 5.1).
 AEROSONDE = GliderParams(label='aerosonde (AeroSim, 8.5 kg, thesis Table 5.1)', mass_kg=8.5,
@@ -91,10 +98,6 @@ SPIRIT100 = _spirit100()
 PRESETS = {'aerosonde': AEROSONDE, 'spirit100': SPIRIT100}
 
 
-def _clamp(x: float, lo: float, hi: float) -> float:
-    return lo if x < lo else (hi if x > hi else x)
-
-
 def aero_body(g: GliderParams, u: float, v: float, w: float, p: float, q: float, r: float,
               elev: float, ail: float, rud: float, flap: float, spoiler: float):
     """Aerodynamic force and moment in body axes for air-relative body velocity (u, v, w).
@@ -102,28 +105,32 @@ def aero_body(g: GliderParams, u: float, v: float, w: float, p: float, q: float,
     Returns (fx, fy, fz, mx, my, mz, airspeed, alpha, beta, lift, in_range).
     """
     va2 = u * u + v * v + w * w
-    va = math.sqrt(va2)
+    va = sqrt(va2)
     if va < 1e-6:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False
-    alpha = math.atan2(w, u)
-    beta = math.asin(_clamp(v / va, -1.0, 1.0))
-    in_range = (ALPHA_MIN <= alpha <= ALPHA_MAX and -BETA_MAX <= beta <= BETA_MAX and V_MIN <= va <= V_MAX)
-    a = _clamp(alpha, ALPHA_MIN, ALPHA_MAX)
-    bt = _clamp(beta, -BETA_MAX, BETA_MAX)
-    vr = _clamp(va, V_MIN, V_MAX)
-    qc = q * g.chord_m / (2.0 * vr)
-    pb = p * g.span_m / (2.0 * vr)
-    rb = r * g.span_m / (2.0 * vr)
+    alpha = atan2(w, u)
+    sb = v / va
+    sb = 1.0 if sb > 1.0 else (-1.0 if sb < -1.0 else sb)
+    beta = asin(sb)
+    a = ALPHA_MIN if alpha < ALPHA_MIN else (ALPHA_MAX if alpha > ALPHA_MAX else alpha)
+    bt = -BETA_MAX if beta < -BETA_MAX else (BETA_MAX if beta > BETA_MAX else beta)
+    vr = V_MIN if va < V_MIN else (V_MAX if va > V_MAX else va)
+    in_range = a == alpha and bt == beta and vr == va
+    inv2v = 0.5 / vr
+    qc = q * g.chord_m * inv2v
+    pb = p * g.span_m * inv2v
+    rb = r * g.span_m * inv2v
     cl = g.cl0 + g.cl_alpha * a + g.cl_flap * flap + g.cl_elev * elev + g.cl_q * qc
     dcl = cl - g.cl_mind
-    cd = (g.cd0 + dcl * dcl / (math.pi * g.oswald * g.aspect_ratio) + g.cd_flap * abs(flap)
+    cd = (g.cd0 + dcl * dcl * g.k_induced + g.cd_flap * abs(flap)
           + g.cd_elev * abs(elev) + g.cd_ail * abs(ail) + g.cd_rud * abs(rud))
-    cl *= 1.0 - spoiler   # thesis 5.3 spoilers
-    cd *= 1.0 + spoiler
+    if spoiler:
+        cl *= 1.0 - spoiler   # thesis 5.3 spoilers
+        cd *= 1.0 + spoiler
     cy = g.cy_beta * bt + g.cy_ail * ail + g.cy_rud * rud
     qs = 0.5 * RHO_KG_M3 * va2 * g.area_m2
     lift, drag, side = qs * cl, qs * cd, qs * cy
-    ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
+    ca, sa, cb = cos(alpha), sin(alpha), cos(beta)
     # wind axes -> body axes (drag along -airspeed, lift perpendicular in the x-z plane)
     fx = -drag * ca * cb - side * ca * sb + lift * sa
     fy = -drag * sb + side * cb
@@ -131,7 +138,5 @@ def aero_body(g: GliderParams, u: float, v: float, w: float, p: float, q: float,
     c_roll = g.cl_beta * bt + g.cl_ail_roll * ail + g.cl_rud_roll * rud + g.cl_p * pb + g.cl_r * rb
     c_m = g.cm0 + g.cm_alpha * a + g.cm_flap * flap + g.cm_elev * elev + g.cm_q * qc
     c_n = g.cn_beta * bt + g.cn_ail * ail + g.cn_rud * rud + g.cn_p * pb + g.cn_r * rb
-    mx = qs * g.span_m * c_roll
-    my = qs * g.chord_m * c_m
-    mz = qs * g.span_m * c_n
-    return fx, fy, fz, mx, my, mz, va, alpha, beta, lift, in_range
+    qsb = qs * g.span_m
+    return fx, fy, fz, qsb * c_roll, qs * g.chord_m * c_m, qsb * c_n, va, alpha, beta, lift, in_range

@@ -49,6 +49,7 @@ class AutopilotPlant(Protocol):
 class EmulatorSettings:
     telemetry_rate_hz: float = 5.0     # MP2028 telemetry (thesis Table 8.4)
     heartbeat_rate_hz: float = 1.0
+    # home: used only when the truth has no lat/lon/alt of its own (the plant's are preferred)
     home_lat_deg: float = -37.47       # Riddell Airfield, Victoria (thesis 10.4), approximate
     home_lon_deg: float = 144.68
     home_alt_m: float = 300.0          # approximate field elevation (not in the thesis)
@@ -62,7 +63,7 @@ class EmulatorCounters:
     received: Dict[str, int] = field(default_factory=dict)
     bad_data: int = 0          # undecodable bytes or bad CRCs
     not_for_us: int = 0        # addressed to another system or component
-    refused_setpoints: int = 0  # SET_ATTITUDE_TARGET with an unusable quaternion
+    refused_setpoints: int = 0  # SET_ATTITUDE_TARGET with an unusable quaternion or pitch
     dropped_link_loss: int = 0  # datagrams discarded while the link_loss fault is active
 
 
@@ -181,7 +182,11 @@ class MavlinkEmulator:
             self.counters.refused_setpoints += 1
             return
         pitch = pitch_from_quaternion(w / norm, x / norm, y / norm, z / norm)
-        self.plant.set_pitch_setpoint(pitch)
+        try:
+            self.plant.set_pitch_setpoint(pitch)
+        except ValueError:  # outside what the autopilot accepts (the plant says which range)
+            self.counters.refused_setpoints += 1
+            return
         self.last_setpoint_rad, self.last_setpoint_s = pitch, now
 
     def _on_command(self, msg) -> None:
@@ -218,15 +223,23 @@ class MavlinkEmulator:
         self.counters.sent[kind] = self.counters.sent.get(kind, 0) + 1
 
     def _velocity(self, truth, now: float, pos) -> Tuple[float, float, float]:
-        v = getattr(truth, 'glider_velocity_mps', None)
-        if v is not None:
-            return _xyz(v)
+        for name in ('ground_velocity_mps', 'glider_velocity_mps'):
+            v = getattr(truth, name, None)
+            if v is not None:
+                return _xyz(v)
         # no velocity in the truth: difference of successive positions
         prev, self._prev_pos = self._prev_pos, (now, pos)
         if prev is None or now <= prev[0]:
             return 0.0, 0.0, 0.0
         dt = now - prev[0]
         return tuple((a - b) / dt for a, b in zip(pos, prev[1], strict=True))
+
+    def _geodetic(self, truth, pos) -> Tuple[float, float, float]:
+        """The plant's own lat/lon/alt when it has them (one source of truth), else NED around home."""
+        if all(hasattr(truth, n) for n in ('lat_deg', 'lon_deg', 'alt_m')):
+            return float(truth.lat_deg), float(truth.lon_deg), float(truth.alt_m)
+        s = self.settings
+        return ned_to_geodetic(*pos, s.home_lat_deg, s.home_lon_deg, s.home_alt_m)
 
     def _send(self, msg_id: int, now: float, truth) -> None:
         t_ms = self.time_boot_ms(now)
@@ -246,7 +259,7 @@ class MavlinkEmulator:
         elif msg_id in (mavlink.MAVLINK_MSG_ID_VFR_HUD, mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT):
             pos = _xyz(truth.glider_position_m)
             vn, ve, vd = self._velocity(truth, now, pos)
-            lat, lon, alt = ned_to_geodetic(*pos, s.home_lat_deg, s.home_lon_deg, s.home_alt_m)
+            lat, lon, alt = self._geodetic(truth, pos)
             heading_deg = math.degrees(truth.yaw_rad) % 360.0
             if msg_id == mavlink.MAVLINK_MSG_ID_VFR_HUD:
                 self.mav.vfr_hud_send(truth.airspeed_mps, math.hypot(vn, ve), int(round(heading_deg)) % 360, 0,

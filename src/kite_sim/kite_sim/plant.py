@@ -10,6 +10,7 @@ over a step. Events are checked at every sub-step's start on the exact state (ev
 from __future__ import annotations
 
 import math
+from math import asin, atan2, cos, sin
 from typing import List, Optional
 
 from kite_sim import events as ev
@@ -58,6 +59,13 @@ class Plant:
         self.cable_kpm = float(raw['tether']['cable_kg_per_m'])
         self.cable_cd = float(raw['tether']['drag_coefficient'])
         self.cable_d = float(raw['tether']['diameter_m'])
+        wm, bat = self.winch, self.battery
+        mm, ms = wm.params.main, wm.params.storage
+        # flat constants for the hot loop (_deriv)
+        self._c = (wm.k, wm.ks, mm.k_e_vs_per_rad, ms.k_e_vs_per_rad, mm.resistance_ohm, ms.resistance_ohm,
+                   mm.inductance_h, ms.inductance_h, wm.force_per_a, wm.storage_force_per_a, wm.damping,
+                   mm.friction_nms_per_rad * wm.k * wm.k, wm.mass_kg, wm.has_storage, bat.resistance_ohm,
+                   bat.ocv_v, bat.min_v, self.glider.mass_kg, self.cable_kpm)
         g = raw['glider']
         self.flap_rad, self.spoiler = float(g['flap_rad']), float(g['spoiler'])
         self.pitch_sp = math.radians(float(g['pitch_setpoint_deg']))
@@ -80,6 +88,7 @@ class Plant:
         self._ground_start(float(g['ground_length_m']))
         if raw['sim']['start'] == 'airborne':
             self.launch_airborne()
+            self.log = ev.EventLog()   # it never was on the ground
 
     # ---------------------------------------------------------------- set-up
     def _ground_start(self, length_m: float) -> None:
@@ -214,38 +223,39 @@ class Plant:
                want_aux: bool = False):
         """dx/dt for the held inputs (duties dm, ds and current limits); with want_aux also the outputs."""
         ln, ld, phi, phid, th, thd, qw, qx, qy, qz, p, q, r, s, sd, im, i_s, ipi, iri = x[:19]
-        wm, gp, it = self.winch, self.glider, self.inertia
-        mm, ms = wm.params.main, wm.params.storage
-        bat = self.battery
+        (k, ks, ke_m, ke_s, rm, rs, lm, ls, fpa, fpa_s, damp_all, damp_main, mass_w, has_storage,
+         rb, ocv, vmin, m_glider, kpm) = self._c
         taut = self.tether == TAUT
         # --- drives: back-emf, battery, Sabertooth current limit (eq 3.27, Figure 10.17)
-        em = mm.k_e_vs_per_rad * wm.k * sd
+        em = ke_m * k * sd
         slip = self.storage_slip
-        if not wm.has_storage:
+        if not has_storage:
             slip, ds = 0.0, 0.0      # no storage drum in the model (thesis Chapter 6)
-        ws = wm.ks * sd if slip is None else slip
-        es = ms.k_e_vs_per_rad * ws
-        e_bat = bat.ocv_v - self.sag_v
-        rb = bat.resistance_ohm
+        if slip is None:
+            ws = ks * sd
+            es = ke_s * ws
+        else:
+            ws, es = slip, 0.0       # slipping belt: the unloaded motor draws ~no current (taken as 0)
+        e_bat = ocv - self.sag_v
         if self.full_electrical:
             vb = e_bat - rb * (dm * im + ds * i_s)
-            vb = vb if vb > bat.min_v else bat.min_v
+            vb = vb if vb > vmin else vmin
             vm = dm * vb
             if im >= lim_m or im <= -lim_m:
-                vm = limit_voltage(vm, em, mm.resistance_ohm, lim_m)
+                vm = limit_voltage(vm, em, rm, lim_m)
             vs = ds * vb
             if i_s >= lim_s or i_s <= -lim_s:
-                vs = limit_voltage(vs, es, ms.resistance_ohm, lim_s)
+                vs = limit_voltage(vs, es, rs, lim_s)
             vm = vb if vm > vb else (-vb if vm < -vb else vm)
             vs = vb if vs > vb else (-vb if vs < -vb else vs)
-            dim = (vm - mm.resistance_ohm * im - em) / mm.inductance_h      # eq 3.27
-            dis = (vs - ms.resistance_ohm * i_s - es) / ms.inductance_h
+            dim = (vm - rm * im - em) / lm                                   # eq 3.27
+            dis = (vs - rs * i_s - es) / ls if slip is None else -rs * i_s / ls
         else:
-            rm, rs = mm.resistance_ohm, ms.resistance_ohm
             # V_b = E - R_b (dm i_m + ds i_s) with i = (d V_b - e) / R: linear in V_b
             vb = (e_bat + rb * (dm * em / rm + ds * es / rs)) / (1.0 + rb * (dm * dm / rm + ds * ds / rs))
             vm, vs = dm * vb, ds * vb
-            im, i_s = (vm - em) / rm, (vs - es) / rs                         # eq 3.27, L di/dt = 0
+            im = (vm - em) / rm                                              # eq 3.27, L di/dt = 0
+            i_s = (vs - es) / rs if slip is None else 0.0
             limited = False
             if im > lim_m or im < -lim_m:
                 vm = max(-vb, min(vb, limit_voltage(vm, em, rm, lim_m)))
@@ -254,23 +264,23 @@ class Plant:
                 vs = max(-vb, min(vb, limit_voltage(vs, es, rs, lim_s)))
                 i_s, limited = (vs - es) / rs, True
             if limited:
-                vb = terminal_voltage_for_power(bat, vm * im + vs * i_s, self.sag_v)
+                vb = terminal_voltage_for_power(self.battery, vm * im + vs * i_s, self.sag_v)
             dim = dis = 0.0
-        if slip is not None:
-            # belt slipped (or no drum): the storage motor no longer pulls on the cable
-            damping = mm.friction_nms_per_rad * wm.k * wm.k
-            f_w = wm.force_per_a * im - damping * sd
+        if slip is None:
+            damping = damp_all
+            f_w = fpa * im + fpa_s * i_s - damping * sd
         else:
-            damping = wm.damping
-            f_w = wm.force_per_a * im + wm.storage_force_per_a * i_s - damping * sd
-        p_cu = mm.resistance_ohm * im * im + ms.resistance_ohm * i_s * i_s   # copper losses
-        p_fr = damping * sd * sd                                              # viscous friction losses
+            damping = damp_main      # belt slipped (or no drum): the storage motor does not pull
+            f_w = fpa * im - damping * sd
+        p_cu = rm * im * im + rs * i_s * i_s                                 # copper losses
+        p_fr = damping * sd * sd                                             # viscous friction losses
         # --- glider
-        m = gp.mass_kg + self.cable_kpm * ln                                  # eq 3.29
-        cp, sp, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
+        gp, it = self.glider, self.inertia
+        m = m_glider + kpm * ln                                              # eq 3.29
+        cp, sp, ct, st = cos(phi), sin(phi), cos(th), sin(th)
         if self.crashed:
             dx = [0.0] * NSTATE
-            sdd = f_w / wm.mass_kg
+            sdd = f_w / mass_w
             dx[S], dx[SD], dx[IM], dx[IS], dx[EELEC] = sd, sdd, dim, dis, -(vm * im + vs * i_s)
             dx[ECU], dx[EFR] = p_cu, p_fr
             aux = None
@@ -289,9 +299,9 @@ class Plant:
         r01, r02 = 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)
         r10, r12 = 2 * (qx * qy + qw * qz), 2 * (qy * qz - qw * qx)
         r20, r21 = 2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx)
-        roll = math.atan2(r21, r22)
-        pitch = math.asin(-r20 if -1.0 < -r20 < 1.0 else (1.0 if -r20 >= 1.0 else -1.0))
-        yaw = math.atan2(r10, r00)
+        roll = atan2(r21, r22)
+        pitch = asin(-r20 if -1.0 < -r20 < 1.0 else (1.0 if -r20 >= 1.0 else -1.0))
+        yaw = atan2(r10, r00)
         pitch_sp = self.pitch_sp if self.stall_pitch is None else self.stall_pitch
         elev, ail, rud, dpi, dri = surfaces(self.gains, pitch_sp, pitch, roll, yaw, self.yaw_sp, q, ipi, iri)
         if self.aero_on:
@@ -319,13 +329,13 @@ class Plant:
             ldd = sdd = 0.0                                                  # fixed tether: l constant
             tension = f_r + m * cent
         elif taut:
-            ldd = (f_r + m * cent + f_w) / (m + wm.mass_kg)                  # eq 3.28
+            ldd = (f_r + m * cent + f_w) / (m + mass_w)                  # eq 3.28
             tension = f_r + m * cent - m * ldd
             sdd = ldd
         else:
             ldd = f_r / m + cent
             tension = 0.0
-            sdd = f_w / wm.mass_kg
+            sdd = f_w / mass_w
         phidd = f_phi / (m * ln) - 2.0 * ld * phid / ln - thd * thd * sp * cp  # eq 3.21
         thdd = f_th / (m * ln * cp) - 2.0 * ld * thd / ln + 2.0 * phid * thd * sp / cp
         thdd_free = thdd

@@ -84,10 +84,10 @@ def _text(v) -> Optional[str]:
 # section -> key -> (default, check). Units are in the key names; README.md documents each.
 SCHEMA: Dict[str, Dict[str, tuple]] = {
     '': {'description': ('', _text), 'duration_s': (300.0, _num(0.1, 1e6))},
-    'sim': {'step_s': (0.01, _num(1e-5, 0.05)), 'motor_model': ('quasi_static', _choice(*MOTOR_MODELS)),
+    'sim': {'step_s': (0.02, _num(1e-5, 0.05)), 'motor_model': ('quasi_static', _choice(*MOTOR_MODELS)),
             'start': ('ground', _choice('ground', 'airborne'))},
     'wind': {'speed_mps': (22.0, _num(0.0, 60.0)), 'noise_psd': ([0.0, 0.0, 0.0], _triple),
-             'noise_sample_s': (0.05, _num(1e-3, 10.0)), 'ramp_to_mps': (None, _num(0.0, 60.0, nullable=True)),
+             'noise_sample_s': (0.04, _num(1e-3, 10.0)), 'ramp_to_mps': (None, _num(0.0, 60.0, nullable=True)),
              'ramp_start_s': (0.0, _num(0.0, 1e6)), 'ramp_duration_s': (0.0, _num(0.0, 1e6)),
              'seed': (1, _num(0, 2 ** 32 - 1, integer=True)), 'gusts': ([], _gusts)},
     'winch': {'gear_ratio': ('chain', _gear), 'capstan_radius_m': (0.021, _num(0.005, 0.2)),

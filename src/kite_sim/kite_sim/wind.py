@@ -37,7 +37,7 @@ class Gust:
 class WindParams:
     speed_mps: float = 22.0
     noise_psd: Tuple[float, float, float] = (0.0, 0.0, 0.0)  # (m/s)^2/Hz on N, E, D
-    noise_sample_s: float = 0.05
+    noise_sample_s: float = 0.04
     ramp_to_mps: float = float('nan')                         # nan: no ramp
     ramp_start_s: float = 0.0
     ramp_duration_s: float = 0.0

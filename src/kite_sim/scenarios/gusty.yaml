@@ -3,12 +3,12 @@
 description: 22 m/s with white noise on N/E/D (thesis 6.9) and two gusts, airborne start
 duration_s: 300
 sim:
-  step_s: 0.01
+  step_s: 0.02
   start: airborne
 wind:
   speed_mps: 22
   noise_psd: [0.05, 0.05, 0.005]
-  noise_sample_s: 0.05
+  noise_sample_s: 0.04
   seed: 42
   gusts:
     - {start_s: 60, duration_s: 4, speed_mps: 5}

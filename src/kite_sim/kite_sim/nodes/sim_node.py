@@ -31,6 +31,7 @@ from kite_interfaces.srv import SimFault
 from kite_sim.mavlink_emulator import EmulatorSettings, MavlinkEmulator
 from kite_sim.nodes.step_schedule import StepSchedule
 from kite_sim.nodes.truth_msg import fill_truth
+from kite_sim.sabertooth import check_pulse
 
 SPECS = [
     ParamSpec('scenario', 'baseline', 'scenario name (src/kite_sim/scenarios) or path to a YAML file; '
@@ -42,15 +43,17 @@ SPECS = [
               0.0001, 0.1),
     ParamSpec('analog_rate_hz', 125.0, 'InterfaceKit analog input rate on /hw/analog', 1.0, 1000.0),
     ParamSpec('truth_rate_hz', 50.0, '/sim/truth rate', 1.0, 500.0),
-    ParamSpec('pulse_timeout_s', 0.1, 'no /hw/servo for this long: no pulses reach the Sabertooth', 0.02, 5.0),
+    ParamSpec('pulse_timeout_s', 0.06, 'no /hw/servo for this long (three 20 ms frames): no pulses reach the '
+              'Sabertooth, whose own R/C timeout then stops the motors', 0.02, 5.0),
     ParamSpec('mavlink_url', 'udpout:127.0.0.1:14550', 'pymavlink connection of the emulated MP2028',
               read_only=True),
     ParamSpec('telemetry_rate_hz', 5.0, 'ATTITUDE, VFR_HUD, GLOBAL_POSITION_INT, SYS_STATUS rate (MP2028: 5 Hz)',
               0.1, 100.0),
     ParamSpec('release_servo', 9, 'autopilot servo number wired to the tether release', 1, 255),
-    ParamSpec('home_lat_deg', -37.47, 'latitude of the winch (default: Riddell Airfield, approximate)', -90.0, 90.0),
-    ParamSpec('home_lon_deg', 144.68, 'longitude of the winch', -180.0, 180.0),
-    ParamSpec('home_alt_m', 300.0, 'altitude of the winch above mean sea level', -500.0, 9000.0),
+    ParamSpec('home_lat_deg', -37.47, 'latitude of the winch (scenario site.lat_deg unless `set` gives one; '
+              'default Riddell Airfield, thesis 10.4, approximate)', -90.0, 90.0),
+    ParamSpec('home_lon_deg', 144.68, 'longitude of the winch (scenario site.lon_deg)', -180.0, 180.0),
+    ParamSpec('home_alt_m', 300.0, 'altitude of the winch above mean sea level (scenario site.alt_m)', -500.0, 9000.0),
     ParamSpec('start_airborne', False, 'start with the glider already flying on the tether (kite up --mode)'),
 ]
 
@@ -67,27 +70,15 @@ FAULT_NAMES = {
 }
 
 
-def _load_plant(scenario: str, overrides, airborne: bool):
+def _load_plant(scenario: str, overrides, airborne: bool, home):
     from kite_sim.plant import Plant
     from kite_sim.scenario import load_scenario
-    plant = Plant(load_scenario(scenario, [o for o in overrides if o.strip()]))
+    # the home position is the scenario's site, so /sim/truth and MAVLink agree; `set` still wins
+    site = [f'site.{key}={value!r}' for key, value in zip(('lat_deg', 'lon_deg', 'alt_m'), home, strict=True)]
+    plant = Plant(load_scenario(scenario, site + [o for o in overrides if o.strip()]))
     if airborne:
         plant.launch_airborne()
     return plant
-
-
-class _NoPlant:
-    """Stands in while the scenario cannot be loaded: the emulator stays silent, nothing steps."""
-    active_faults = 0
-
-    def truth(self):
-        return self
-
-    def set_pitch_setpoint(self, pitch_rad):
-        pass
-
-    def release_cable(self):
-        pass
 
 
 class SimNode(Node):
@@ -100,7 +91,7 @@ class SimNode(Node):
         self._faults = 0            # what we injected, for a plant truth without active_faults
         self._servo: Optional[HwServo] = None
         self._servo_rx_s = -math.inf
-        self._counts = {'encoder': 0, 'analog': 0, 'truth': 0, 'servo': 0, 'resets': 0}
+        self._counts = {'encoder': 0, 'analog': 0, 'truth': 0, 'servo': 0, 'servo_refused': 0, 'resets': 0}
         self._start_s = time.monotonic()
         self._sim_t0 = 0.0
 
@@ -112,7 +103,7 @@ class SimNode(Node):
         self.create_service(Trigger, '/sim/reset', self._on_reset)
 
         self._link = mavutil.mavlink_connection(self.p['mavlink_url'], source_system=1, source_component=1)
-        self.emulator = MavlinkEmulator(_NoPlant(), self._link, time.monotonic, self._emulator_settings())
+        self.emulator = MavlinkEmulator(None, self._link, time.monotonic, self._emulator_settings())
         self._restart_plant()
 
         self._timers = []
@@ -130,7 +121,8 @@ class SimNode(Node):
     def _restart_plant(self) -> str:
         """(Re)load the scenario; on failure keep what runs now and say why."""
         try:
-            plant = _load_plant(self.p['scenario'], self.p['set'], self.p['start_airborne'])
+            plant = _load_plant(self.p['scenario'], self.p['set'], self.p['start_airborne'],
+                                (self.p['home_lat_deg'], self.p['home_lon_deg'], self.p['home_alt_m']))
         except Exception as exc:  # a bad file, key or value: the node keeps running and reports it
             self.load_error = f"scenario {self.p['scenario']!r} with overrides {self.p['set']!r}: {exc}"
             self.get_logger().error(f'cannot load {self.load_error}')
@@ -168,7 +160,7 @@ class SimNode(Node):
             # skipped periods are stepped too, so simulated time keeps up with the wall clock
             self.plant.step(verdict.periods * self.p['step_period_s'])
             self._publish_encoder()
-        self.emulator.poll(now)
+            self.emulator.poll(now)  # no plant, no autopilot: the link stays silent
 
     def _apply_pulses(self, now: float) -> None:
         s = self._servo
@@ -204,19 +196,30 @@ class SimNode(Node):
     def _on_truth(self) -> None:
         if self.plant is None:
             return
-        msg = fill_truth(SimTruth(header=self._header()), self.plant.truth())
+        truth = self.plant.truth()
+        msg = fill_truth(SimTruth(header=self._header()), truth)
+        # the pulses as this node last received them, aged in wall time since the message arrived
         s = self._servo
         if s is not None:
             msg.main_pulse_us, msg.storage_pulse_us, msg.pulses_engaged = s.main_pulse_us, s.storage_pulse_us, s.engaged
             msg.pulse_age_s = time.monotonic() - self._servo_rx_s
         else:
-            msg.pulse_age_s = math.inf
-        if not hasattr(self.plant.truth(), 'active_faults'):
+            msg.main_pulse_us = msg.storage_pulse_us = msg.pulse_age_s = math.nan  # none received yet
+            msg.pulses_engaged = False
+        if not hasattr(truth, 'active_faults'):
             msg.active_faults = self._faults
         self.pub_truth.publish(msg)
         self._counts['truth'] += 1
 
     def _on_servo(self, msg: HwServo) -> None:
+        try:
+            if msg.engaged:
+                check_pulse('main', msg.main_pulse_us)
+                check_pulse('storage', msg.storage_pulse_us)
+        except ValueError as exc:  # ignored: the last good pulses age out through pulse_timeout_s
+            self._counts['servo_refused'] += 1
+            self.get_logger().error(f'/hw/servo refused: {exc}', throttle_duration_sec=1.0)
+            return
         self._servo, self._servo_rx_s = msg, time.monotonic()
         self._counts['servo'] += 1
 
@@ -263,7 +266,10 @@ class SimNode(Node):
     # ---- diagnostics -----------------------------------------------------------------------
     def _report(self):
         values = dict(self.schedule.summary())
-        values.update({f'{k}_published' if k != 'servo' else 'servo_received': v for k, v in self._counts.items()})
+        values.update({'encoder_events_published': self._counts['encoder'],
+                       'analog_published': self._counts['analog'], 'truth_published': self._counts['truth'],
+                       'servo_received': self._counts['servo'], 'servo_refused': self._counts['servo_refused'],
+                       'resets': self._counts['resets']})
         c = self.emulator.counters
         values.update({'scenario': self.p['scenario'], 'mavlink_sent': sum(c.sent.values()),
                        'mavlink_received': sum(c.received.values()), 'mavlink_bad_data': c.bad_data,
