@@ -19,9 +19,9 @@ class Point:
 
 
 @dataclass
-class FakeTruth:
+class FakeTruth:  # the fields of kite_sim.truth.Truth the emulator reads
     glider_position_m: Point = field(default_factory=lambda: Point(120.0, -35.0, -80.0))
-    glider_velocity_mps: Point = field(default_factory=lambda: Point(3.0, 4.0, -1.5))
+    ground_velocity_mps: Point = field(default_factory=lambda: Point(3.0, 4.0, -1.5))
     roll_rad: float = 0.05
     pitch_rad: float = 0.31
     yaw_rad: float = -0.4
@@ -43,6 +43,8 @@ class FakePlant:
         return self.state
 
     def set_pitch_setpoint(self, pitch_rad):
+        if abs(pitch_rad) > math.radians(60.0):  # as kite_sim.plant.Plant
+            raise ValueError(f'pitch set-point {pitch_rad!r} rad is not in [-60, 60] deg')
         self.setpoints.append(pitch_rad)
 
     def release_cable(self):
@@ -140,6 +142,15 @@ def test_telemetry_is_the_plant_truth(rig):
     assert hud.heading == round(math.degrees(-0.4) % 360)
 
 
+def test_the_plants_own_lat_lon_alt_are_preferred(rig):
+    gcs, emu, plant, clock = rig
+    plant.state.lat_deg, plant.state.lon_deg, plant.state.alt_m = -27.5, 151.9, 765.0
+    run(emu, clock, 0.5)
+    gpi = gcs.wait_for('GLOBAL_POSITION_INT', 5.0)
+    assert (gpi.lat, gpi.lon, gpi.alt) == (-275000000, 1519000000, 765000)
+    assert gpi.relative_alt == 80000
+
+
 def test_pitch_setpoint_from_set_attitude_target_honours_the_type_mask(rig):
     gcs, emu, plant, clock = rig
     connect(gcs, emu, clock)
@@ -148,9 +159,10 @@ def test_pitch_setpoint_from_set_attitude_target_honours_the_type_mask(rig):
     assert plant.setpoints == [pytest.approx(math.radians(20.0), abs=1e-6)]
     gcs.send_pitch(0.5, type_mask=mavlink.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE)  # rates only
     gcs.send_pitch(0.5, q=[0.0, 0.0, 0.0, 0.0])                                       # not a rotation
+    gcs.send_pitch(math.radians(75.0))                                                # the plant refuses it
     assert gcs.wait_for('NEVER', 0.2, step=lambda: run(emu, clock, 0.01)) is None
-    assert len(plant.setpoints) == 1 and emu.counters.refused_setpoints == 1
-    assert emu.counters.received['SET_ATTITUDE_TARGET'] == 3
+    assert len(plant.setpoints) == 1 and emu.counters.refused_setpoints == 2
+    assert emu.counters.received['SET_ATTITUDE_TARGET'] == 4
 
 
 def test_release_is_acknowledged_and_a_wrong_servo_is_denied(rig):

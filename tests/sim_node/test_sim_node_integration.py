@@ -138,6 +138,9 @@ def test_seam_encoder_events_analog_rate_and_pulses_in_truth(sim):
     seen = watcher.wait_for_message('/sim/truth', 10.0, where=lambda m: m.pulses_engaged and m.main_pulse_us == 1700.0
                                     and m.storage_pulse_us == 1400.0 and m.pulse_age_s < 0.1)
     assert seen is not None
+    # 1700 us is +40 % of the battery: the Sabertooth applies it to the main motor
+    driven = watcher.wait_for_message('/sim/truth', 5.0, where=lambda m: m.main_voltage_v > 0.3 * m.battery_voltage_v)
+    assert driven is not None, watcher.last('/sim/truth')
     n_enc0, n_an0, t0 = watcher.count('/hw/encoder'), watcher.count('/hw/analog'), time.monotonic()
     assert watcher.wait_for(lambda: watcher.count('/hw/encoder') - n_enc0 >= 100, 20.0)
     watcher.wait_for(lambda: time.monotonic() - t0 > 3.0, 5.0)
