@@ -1,0 +1,125 @@
+"""The recorder as a real process: records topics that appear while it runs, reports its bag on
+/diagnostics, finishes the file on SIGINT, and after a SIGKILL the file still yields every message
+received more than 1 s before the kill."""
+import os
+import signal
+import time
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rosbags.highlevel import AnyReader
+
+from kite_common.qos import STREAM
+from kite_control.bag.mcap_reader import open_bag
+from kite_interfaces.msg import WinchCommand
+
+from helpers.procs import start_node, wait_for
+from helpers.ros import Watcher
+
+pytestmark = pytest.mark.integration
+CMD = 'kite_interfaces/msg/WinchCommand'
+
+
+class Publisher:
+    """Publishes WinchCommand with sequence numbers at ~rate_hz from the watcher's own thread."""
+
+    def __init__(self, watcher, topic, rate_hz=200.0):
+        self.pub = watcher.node.create_publisher(WinchCommand, topic, STREAM)
+        self.sent = []  # (monotonic time, sequence)
+        self.timer = watcher.node.create_timer(1.0 / rate_hz, self._tick)
+
+    def _tick(self):
+        seq = len(self.sent)
+        self.pub.publish(WinchCommand(sequence=seq, main_voltage_v=seq * 1e-3))
+        self.sent.append((time.monotonic(), seq))
+
+
+def _level(status) -> int:
+    return status.level[0] if isinstance(status.level, bytes) else int(status.level)
+
+
+def _recorder(tmp_path, name, *extra):
+    return start_node('kite_control', 'recorder', '-p', f'output_dir:={tmp_path}', '-p', f'bag_name:={name}', *extra)
+
+
+def _seqs(path, topic='/winch/command'):
+    from rosbags.typesys import Stores, get_typestore
+    store = get_typestore(Stores.EMPTY)
+    bag = open_bag(path)
+    from rosbags.typesys.msg import get_types_from_msg
+    for f in bag.files:
+        for n, text in f.schemas().items():
+            store.register(get_types_from_msg(text, n))
+    return bag, [store.deserialize_cdr(m.data, m.type).sequence for m in bag.messages([topic])]
+
+
+def test_sigkill_loses_at_most_the_last_second(tmp_path):
+    w = Watcher('kill_watcher')
+    rec = _recorder(tmp_path, 'killed')
+    try:
+        pub = Publisher(w, '/winch/command')
+        assert w.wait_for_node('recorder', 30), rec.output()
+        # wait until the recorder has subscribed and has been writing for a while
+        assert w.wait_for(lambda: w.node.count_subscribers('/winch/command') > 0, 30), rec.output()
+        assert w.wait_for(lambda: len(pub.sent) > 800, 30)
+        os.kill(rec.pid, signal.SIGKILL)
+        killed_at = time.monotonic()
+        rec.wait(10)
+        sent = list(pub.sent)
+    finally:
+        w.close()
+    bag, seqs = _seqs(str(tmp_path / 'killed'))
+    assert bag.truncated, 'a killed recorder cannot have finished its file'
+    assert seqs and seqs == list(range(seqs[0], seqs[0] + len(seqs))), 'gaps or reordering'
+    old_enough = [s for t, s in sent if t < killed_at - 1.0 and s >= seqs[0]]
+    missing = sorted(set(old_enough) - set(seqs))
+    assert not missing, f'{len(missing)} messages older than 1 s lost: {missing[:10]}'
+
+
+def test_sigint_finishes_the_bag_and_new_topics_are_discovered(tmp_path):
+    w = Watcher('rec_watcher')
+    rec = _recorder(tmp_path, 'clean', '-p', 'topics:=/winch/command /late/topic /diagnostics')
+    try:
+        w.subscribe(DiagnosticArray, '/diagnostics')
+        pub = Publisher(w, '/winch/command', 100.0)
+        assert w.wait_for(lambda: w.node.count_subscribers('/winch/command') > 0, 30), rec.output()
+        late = Publisher(w, '/late/topic', 20.0)  # appears after the recorder started
+        assert w.wait_for(lambda: w.node.count_subscribers('/late/topic') > 0, 30), rec.output()
+        other = Publisher(w, '/not/wanted', 20.0)
+        diag = w.wait_for_message('/diagnostics', 15, lambda m: any(
+            s.name.endswith('recorder') and any(kv.key == 'messages' and int(kv.value) > 50 for kv in s.values)
+            for s in m.status))
+        assert diag is not None, rec.output()
+        values = {kv.key: kv.value for s in diag.status if s.name.endswith('recorder') for kv in s.values}
+        assert values['bag'].endswith('clean') and values['file'] == 'clean_0.mcap' and float(values['size_mb']) > 0
+        assert wait_for(lambda: len(late.sent) > 20, 20)
+        rec.signal(signal.SIGINT)
+        assert rec.wait(20) == 0, rec.output()
+        n_cmd, n_other = len(pub.sent), len(other.sent)
+    finally:
+        w.close()
+    assert n_other > 0
+    with AnyReader([tmp_path / 'clean']) as r:  # finished: summary, metadata.yaml
+        topics = {c.topic for c in r.connections}
+        counts = {c.topic: c.msgcount for c in r.connections}
+    assert topics == {'/winch/command', '/late/topic', '/diagnostics'}
+    assert 0 < counts['/winch/command'] <= n_cmd and counts['/late/topic'] > 10
+    bag, seqs = _seqs(str(tmp_path / 'clean'))
+    assert not bag.truncated and seqs == list(range(seqs[0], seqs[0] + len(seqs)))
+
+
+def test_unwritable_output_is_reported_and_the_node_stays_up(tmp_path):
+    blocker = tmp_path / 'file'
+    blocker.write_text('not a folder')
+    w = Watcher('bad_rec_watcher')
+    rec = start_node('kite_control', 'recorder', '-p', f'output_dir:={blocker}')
+    try:
+        w.subscribe(DiagnosticArray, '/diagnostics')
+        diag = w.wait_for_message('/diagnostics', 20, lambda m: any(
+            s.name.endswith('recorder') and _level(s) == 2 for s in m.status))
+        assert diag is not None, rec.output()
+        assert 'cannot create' in [s for s in diag.status if s.name.endswith('recorder')][0].message
+        assert rec.alive()
+    finally:
+        rec.stop()
+        w.close()
