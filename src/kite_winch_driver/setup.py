@@ -20,5 +20,9 @@ setup(
         'console_scripts': [
             'winch_driver = kite_winch_driver.nodes.driver_node:main',
         ],
+        'kite_winch_driver.backends': [
+            'sim = kite_winch_driver.backends.sim:SimBackend',
+            'phidget = kite_winch_driver.backends.phidget:PhidgetBackend',
+        ],
     },
 )

@@ -226,3 +226,16 @@ def test_inactive_is_neutral_and_disengaged():
     s = Safety()
     out = s.frame(0.0)
     assert neutral(out) and not out.engaged
+
+
+def test_waiting_for_first_readings_holds_neutral_without_latching():
+    s = Safety()
+    s.activate(0.0)
+    s.on_command(1.99, 6.0, 0.0, True, 1)
+    out = s.frame(2.0)
+    assert neutral(out) and out.faults & S.DEVICE_DETACHED and 'first sensor readings' in out.cause
+    assert s.take_new_faults() == []
+    s.on_analog(2.01, ratio_from_1122_current(0.0), ratio_from_1122_current(0.0), sensor_v_from_1135_voltage(24.0))
+    s.on_command(2.02, 6.0, 0.0, True, 2)
+    out = s.frame(2.03)
+    assert out.faults == 0 and out.main_pulse_us > 1500.0

@@ -142,10 +142,16 @@ class Safety:
         self.sequence_gaps = 0
         self.window = OverdriveWindow(self.settings.overdrive_max_s, self.settings.overdrive_cooldown_s)
 
+    def update_settings(self, settings: SafetySettings) -> None:
+        """New limits (a parameter change); the overdrive window takes its new bounds."""
+        self.settings = settings
+        self.window.max_s, self.window.cooldown_s = settings.overdrive_max_s, settings.overdrive_cooldown_s
+
     # ---- state ---------------------------------------------------------------------------
     @property
     def faults(self) -> int:
-        return self._latched | (0 if self.armed else NOT_ARMED)
+        waiting = DEVICE_DETACHED if self.active and self.readings.analog_time is None else 0
+        return self._latched | waiting | (0 if self.armed else NOT_ARMED)
 
     @property
     def cause(self) -> str:
@@ -154,6 +160,8 @@ class Safety:
             return '; '.join(c for b, c in self._causes.items() if self._latched & b)
         if not self.active:
             return 'inactive: outputs neutral'
+        if self.readings.analog_time is None:
+            return 'waiting for the first sensor readings: outputs neutral'
         if not self.armed:
             return self._causes.get(NOT_ARMED, 'not armed: waiting for a WinchCommand with arm=true')
         return ''
@@ -335,9 +343,9 @@ class Safety:
             cause = (f'command stale: last WinchCommand {t - self._cmd.t:.3f} s ago (watchdog {s.watchdog_s:g} s); '
                      'waiting for arm=true')
             self._trip(COMMAND_STALE, cause)
-        last_analog = self._t_active if r.analog_time is None else max(r.analog_time, self._t_active)
-        if t - last_analog > s.sensor_timeout_s:
-            self.on_device(t, 'analog', False, f'no analog sensor reading for {t - last_analog:.2f} s '
+        # before the first reading the outputs are held (not latched): the seam or devices may start later
+        if r.analog_time is not None and t - r.analog_time > s.sensor_timeout_s:
+            self.on_device(t, 'analog', False, f'no analog sensor reading for {t - r.analog_time:.2f} s '
                                                f'(timeout {s.sensor_timeout_s:g} s)')
         last_enc = self._t_active if r.encoder_time is None else max(r.encoder_time, self._t_active)
         if abs(r.main_current_a) > s.encoder_stale_current_a and t - last_enc > s.encoder_stale_s:

@@ -54,8 +54,11 @@ class SimBackend(Backend):
         if self._pub is None:
             return
         msg = HwServo(main_pulse_us=float(main_us), storage_pulse_us=float(storage_us), engaged=self._engaged)
-        msg.header.stamp = self._node.get_clock().now().to_msg()
-        self._pub.publish(msg)
+        try:
+            msg.header.stamp = self._node.get_clock().now().to_msg()
+            self._pub.publish(msg)
+        except Exception:  # context already shut down (SIGINT): the sim's pulse timeout stops the motors
+            pass
 
     def activate(self) -> None:
         self._engaged = True

@@ -1,27 +1,290 @@
-"""The winch driver lifecycle node (minimal: configure, activate, deactivate, cleanup; no backend yet)."""
+"""The winch driver lifecycle node `winch_driver`: the hardware boundary and the last line of safety.
+
+Thin ROS shell around kite_winch_driver.core (backend + safety state machine). Lifecycle as in
+ros2_control: configure opens the devices, activate engages the outputs at neutral, deactivate
+returns to neutral, cleanup closes. With autostart (default) it configures and activates itself.
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Optional
+
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import State, TransitionCallbackReturn
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import BatteryState, JointState
 
-from kite_common.diagnostics import OK, Diagnostics
+from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from kite_common.main import run_node
+from kite_common.node_params import ParamTable
+from kite_common.qos import STREAM
+from kite_interfaces.msg import WinchCommand, WinchSensors
+from kite_interfaces.srv import EStop
+from kite_winch_driver.backends.base import BackendError, available, load_backend
+from kite_winch_driver.conversions import motor_angle_from_counts
+from kite_winch_driver.core import DriverCore
+from kite_winch_driver.driver_params import DRIVER_PARAMS, safety_settings
+from kite_winch_driver.safety import FAULT_NAMES, Outputs, Readings, fault_names
+
+# Commands: keep only the newest; best effort matches reliable and best-effort publishers alike.
+COMMAND_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
+CHECK_PERIOD_S = 0.005      # watchdog checks between frames: neutral within a few ms of the timeout
+
+
+def _backend_params():
+    specs, seen = [], set()
+    for name in sorted(available()):
+        try:
+            cls = load_backend(name)
+        except BackendError:
+            continue
+        for spec in cls.PARAMS:
+            if spec.name not in seen:
+                seen.add(spec.name)
+                specs.append(spec)
+    return specs
 
 
 class WinchDriver(LifecycleNode):
     def __init__(self):
         super().__init__('winch_driver')
-        self.diagnostics = Diagnostics(self, lambda: (OK, 'minimal driver, no backend yet', {}))
+        self.params = ParamTable(self, list(DRIVER_PARAMS) + _backend_params(), on_change=self._on_params)
+        self.core: Optional[DriverCore] = None
+        self.backend_error = ''
+        self._estop_pending: Optional[str] = None
+        self._last_out = Outputs()
+        self._last_encoder_events = -1
+        self._last_sensor_pub = 0.0
+        self._timers = []
+        self.sensors_pub = self.create_publisher(WinchSensors, '/winch/sensors', STREAM)
+        self.joint_pub = self.create_publisher(JointState, '/winch/joint_states', STREAM)
+        self.battery_pub = self.create_publisher(BatteryState, '/winch/battery', 10)
+        self.create_subscription(WinchCommand, '/winch/command', self._on_command, COMMAND_QOS)
+        self.create_service(EStop, '~/estop', self._on_estop)
+        self.diagnostics = Diagnostics(self, self._report, hardware_id='winch')
+        if self.params['autostart']:
+            self._autostart_timer = self.create_timer(0.05, self._autostart)
+
+    # ---- lifecycle --------------------------------------------------------------------------
+    def _autostart(self) -> None:
+        state = self._state_machine.current_state[1]
+        if state == 'unconfigured':
+            self._autostart_timer.timer_period_ns = int(self.params['configure_retry_s'] * 1e9)
+            self.trigger_configure()
+        if self._state_machine.current_state[1] == 'inactive':
+            self.trigger_activate()
+        if self._state_machine.current_state[1] == 'active':
+            self._autostart_timer.cancel()
 
     def on_configure(self, state: State) -> TransitionCallbackReturn:
+        values = dict(self.params.values)
+        settings, notes = safety_settings(values)
+        for note in notes:
+            self.get_logger().warning(note)
+        values['main_limits'] = settings.main_limits.bounds(overdrive=True)
+        values['storage_limits'] = settings.storage_limits.bounds(overdrive=True)
+        log = self.get_logger()
+        try:
+            backend = load_backend(values['backend'])()
+            core = DriverCore(backend, settings, clock=time.monotonic, on_fault=self._on_fault,
+                              on_sensors=self._on_sensors, on_log=lambda line: log.info(line))
+            backend.configure(values, core, node=self)
+        except BackendError as exc:
+            self.backend_error = f"configure failed (backend '{values['backend']}'): {exc}"
+            log.error(self.backend_error)
+            self.diagnostics.publish_now()
+            return TransitionCallbackReturn.FAILURE
+        self.core, self.backend_error = core, ''
+        if self._estop_pending:
+            core.estop(self._estop_pending)
+        frame_s = settings.frame_s
+        self._timers = [self.create_timer(frame_s, self._on_frame), self.create_timer(CHECK_PERIOD_S, self._on_check),
+                        self.create_timer(self.params['battery_publish_period_s'], self._publish_battery)]
+        log.info(f"configured with backend '{values['backend']}'")
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state: State) -> TransitionCallbackReturn:
+        try:
+            self.core.activate()
+        except BackendError as exc:
+            self.backend_error = f'activate failed: {exc}'
+            self.get_logger().error(self.backend_error)
+            return TransitionCallbackReturn.FAILURE
+        self.get_logger().info('active: outputs engaged at neutral, waiting for a WinchCommand with arm=true')
         return super().on_activate(state)
 
     def on_deactivate(self, state: State) -> TransitionCallbackReturn:
+        self.core.deactivate()
         return super().on_deactivate(state)
 
     def on_cleanup(self, state: State) -> TransitionCallbackReturn:
+        self._close()
         return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: State) -> TransitionCallbackReturn:
+        self._close()
+        return TransitionCallbackReturn.SUCCESS
+
+    def before_exit(self) -> None:
+        self._close()
+
+    def _close(self) -> None:
+        for timer in self._timers:
+            self.destroy_timer(timer)
+        self._timers = []
+        if self.core is not None:
+            self.core.safety.deactivate()
+            self.core.backend.close()
+            self.core = None
+
+    def _on_params(self, changed) -> None:
+        if self.core is not None:
+            settings, notes = safety_settings(self.params.values)
+            for note in notes:
+                self.get_logger().warning(note)
+            with self.core.lock:
+                self.core.safety.update_settings(settings)
+
+    # ---- inputs ---------------------------------------------------------------------------
+    def _on_command(self, msg: WinchCommand) -> None:
+        if self.core is None:
+            return
+        refused = self.core.command(msg.main_voltage_v, msg.storage_voltage_v, msg.arm, msg.sequence)
+        if refused:
+            self.get_logger().warning(refused, throttle_duration_sec=1.0)
+
+    def _on_estop(self, request: EStop.Request, response: EStop.Response) -> EStop.Response:
+        origin = request.origin or 'unknown'
+        if self.core is None:
+            if request.rearm:
+                self._estop_pending = None
+                response.success, response.message = True, 'not configured: nothing latched'
+            else:
+                self._estop_pending = origin
+                response.success, response.message = True, 'not configured: outputs not engaged; e-stop latched'
+            return response
+        if request.rearm:
+            ok, message, faults = self.core.rearm(origin)
+            if ok:
+                self._estop_pending = None
+        else:
+            ok, message, faults = self.core.estop(origin)
+        line = f"{'rearm' if request.rearm else 'e-stop'} from {origin}: {message}"
+        if ok and request.rearm:
+            self.get_logger().info(line)
+        else:
+            self.get_logger().warning(line)
+        response.success, response.message, response.fault_flags = ok, message, faults
+        self.diagnostics.publish_now()
+        return response
+
+    # ---- outputs --------------------------------------------------------------------------
+    def _on_frame(self) -> None:
+        if self.core is None:
+            return
+        self._last_out = self.core.frame()
+        # keep /winch/sensors alive (fault bits) when the encoder is silent
+        if time.monotonic() - self._last_sensor_pub > 0.1:
+            with self.core.lock:
+                readings = self.core.safety.readings
+                self._publish_sensors(readings, self._last_out)
+
+    def _on_check(self) -> None:
+        if self.core is not None:
+            self.core.check()
+
+    def _on_fault(self, bit: int, cause: str) -> None:
+        self.get_logger().error(f'fault {FAULT_NAMES.get(bit, bit)}: {cause}; outputs neutral')
+        self.diagnostics.publish_now()
+        if self.core is not None:
+            self._publish_sensors(self.core.safety.readings, self.core.safety.outputs)
+
+    def _on_sensors(self, readings: Readings, outputs: Outputs) -> None:
+        self._publish_sensors(readings, outputs)
+        self._publish_joint(readings)
+
+    def _publish_sensors(self, r: Readings, out: Outputs) -> None:
+        self._last_sensor_pub = time.monotonic()
+        msg = WinchSensors()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = 'winch'
+        msg.encoder_count = int(r.encoder_position)
+        msg.encoder_event_time_s = float(r.encoder_event_time_s)
+        msg.encoder_events = int(r.encoder_events) & 0xFFFFFFFF
+        msg.motor_angle_rad = motor_angle_from_counts(r.encoder_position, self.params['counts_per_rev'])
+        msg.main_current_a = float(r.main_current_a)
+        msg.storage_current_a = float(r.storage_current_a)
+        msg.battery_voltage_v = float(r.battery_v)
+        msg.main_sensor_ratio = float(r.main_ratio)
+        msg.storage_sensor_ratio = float(r.storage_ratio)
+        msg.battery_sensor_v = float(r.battery_sensor_v)
+        msg.main_applied_voltage_v = float(out.main_applied_v)
+        msg.storage_applied_voltage_v = float(out.storage_applied_v)
+        msg.main_pulse_us = float(out.main_pulse_us)
+        msg.storage_pulse_us = float(out.storage_pulse_us)
+        msg.fault_flags = int(self.core.safety.faults if self.core is not None else out.faults)
+        self.sensors_pub.publish(msg)
+
+    def _publish_joint(self, r: Readings) -> None:
+        msg = JointState()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.name = [self.params['joint_name']]
+        msg.position = [motor_angle_from_counts(r.encoder_position, self.params['counts_per_rev'])]
+        msg.velocity = [self._motor_speed(r)]
+        msg.effort = [self.params['motor_k_t_nm_per_a'] * r.main_current_a]   # eq 3.25: torque = K_t i
+        self.joint_pub.publish(msg)
+
+    def _motor_speed(self, r: Readings) -> float:
+        """Speed from successive encoder events (a raw difference; the estimator filters)."""
+        prev = getattr(self, '_prev_encoder', None)
+        self._prev_encoder = (r.encoder_position, r.encoder_event_time_s)
+        if prev is None or r.encoder_event_time_s <= prev[1]:
+            return 0.0
+        return (motor_angle_from_counts(r.encoder_position - prev[0], self.params['counts_per_rev'])
+                / (r.encoder_event_time_s - prev[1]))
+
+    def _publish_battery(self) -> None:
+        if self.core is None:
+            return
+        v = self.core.safety.readings.battery_v
+        msg = BatteryState()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.voltage = float(v)
+        for field in ('temperature', 'current', 'charge', 'capacity', 'design_capacity', 'percentage'):
+            setattr(msg, field, math.nan)     # not measured (the 1122s measure the motor currents)
+        msg.power_supply_status = BatteryState.POWER_SUPPLY_STATUS_UNKNOWN
+        msg.power_supply_health = (BatteryState.POWER_SUPPLY_HEALTH_GOOD
+                                   if math.isfinite(v) and v >= self.params['battery_min_v']
+                                   else BatteryState.POWER_SUPPLY_HEALTH_UNKNOWN if not math.isfinite(v)
+                                   else BatteryState.POWER_SUPPLY_HEALTH_DEAD)
+        msg.power_supply_technology = BatteryState.POWER_SUPPLY_TECHNOLOGY_VRLA   # sealed lead acid, 24 V
+        msg.present = math.isfinite(v)
+        msg.location = 'winch'
+        self.battery_pub.publish(msg)
+
+    def _report(self):
+        state = self._state_machine.current_state[1]
+        values = {'state': state, 'backend': self.params['backend']}
+        if self.core is None:
+            level = ERROR if self.backend_error else WARN
+            return level, self.backend_error or f'{state}: no devices open', values
+        s = self.core.safety
+        r, out = s.readings, s.outputs
+        values.update(faults=','.join(fault_names(s.faults)) or 'none', fault_flags=s.faults,
+                      main_pulse_us=f'{out.main_pulse_us:.1f}', storage_pulse_us=f'{out.storage_pulse_us:.1f}',
+                      main_saturated=out.main_saturated, storage_saturated=out.storage_saturated,
+                      battery_v=f'{r.battery_v:.2f}', main_current_a=f'{r.main_current_a:.2f}',
+                      storage_current_a=f'{r.storage_current_a:.2f}', i2t_a2s=f'{r.i2t_a2s:.0f}',
+                      storage_speed_radps=f'{r.storage_speed_radps:.0f}', encoder_events=r.encoder_events,
+                      command_sequence_gaps=s.sequence_gaps, storage_overdrive=s.window.open)
+        if s.faults & ~256:
+            return ERROR, s.cause, values
+        if s.faults:
+            return WARN, s.cause, values
+        if out.main_saturated or out.storage_saturated:
+            return WARN, 'voltage demand saturated at the pulse limits', values
+        return OK, 'outputs following commands', values
 
 
 def main(args=None) -> int:

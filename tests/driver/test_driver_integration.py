@@ -1,0 +1,195 @@
+"""The driver (sim backend) as a real process over DDS, against a stand-in for the sim's hardware seam.
+
+The stand-in (seam.FakeSeam) publishes /hw/encoder and /hw/analog as kite_sim's sim node does and the
+tests watch /hw/servo, /winch/sensors and /diagnostics. Timing figures come from message stamps on the
+one machine clock (the driver stamps each HwServo when it computes it).
+"""
+import os
+import signal
+import sys
+import time
+
+import pytest
+
+sys.path.insert(0, os.path.dirname(__file__))
+
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402
+from rcl_interfaces.srv import SetParameters  # noqa: E402
+from seam import FakeSeam, InProcessCommander, command_publisher_cmd  # noqa: E402
+
+from kite_common.timeutil import stamp_to_s  # noqa: E402
+from kite_interfaces.msg import HwServo, WinchCommand, WinchSensors  # noqa: E402
+from kite_interfaces.srv import EStop  # noqa: E402
+
+from helpers.procs import Proc, start_node  # noqa: E402
+from helpers.ros import Watcher  # noqa: E402
+
+pytestmark = pytest.mark.integration
+FRAME_S = 0.02
+WATCHDOG_S = 0.1
+JITTER_S = 0.05       # scheduling allowance on a loaded 2-core machine (the figure is printed)
+ESTOP_ALLOWANCE_S = 0.1  # DDS service delivery under load; the benchmark measures the quiet figure
+ACTIVE_PULSE = 1625.0  # 6 V of 24 V
+
+
+@pytest.fixture
+def watcher():
+    w = Watcher('driver_test_watcher')
+    w.subscribe(HwServo, '/hw/servo')
+    w.subscribe(WinchSensors, '/winch/sensors', keep=2000)
+    w.subscribe(DiagnosticArray, '/diagnostics', keep=200)
+    w.subscribe(WinchCommand, '/winch/command', keep=200)
+    yield w
+    w.close()
+
+
+@pytest.fixture
+def driver_factory():
+    procs = []
+
+    def start(*params):
+        args = []
+        for p in params:
+            args += ['-p', p]
+        proc = start_node('kite_winch_driver', 'winch_driver', *args)
+        procs.append(proc)
+        return proc
+    yield start
+    for p in procs:
+        p.stop()
+
+
+def driver_status(w, where=lambda s: True):
+    for arr in reversed(w.messages['/diagnostics']):
+        for s in arr.status:
+            if s.name == '/winch_driver' and where(s):
+                return s
+    return None
+
+
+def wait_pulse(w, pulse, timeout=15.0):
+    return w.wait_for_message('/hw/servo', timeout, lambda m: abs(m.main_pulse_us - pulse) < 0.5)
+
+
+def up_and_following(w, driver_factory, *params, commander=True):
+    proc = driver_factory(*params)
+    seam = FakeSeam(w)
+    cmd = InProcessCommander(w) if commander else None
+    assert w.wait_for_node('winch_driver', 20.0), proc.output()
+    if commander:
+        assert wait_pulse(w, ACTIVE_PULSE), 'driver never followed the command:\n' + proc.output()
+    return proc, seam, cmd
+
+
+def test_killed_command_publisher_neutral_within_watchdog_plus_one_frame(watcher, driver_factory):
+    w = watcher
+    proc = driver_factory()
+    FakeSeam(w)
+    publisher = Proc(command_publisher_cmd(6.0, 0.0), name='cmd_publisher')
+    try:
+        assert wait_pulse(w, ACTIVE_PULSE, 20.0), proc.output() + publisher.output()
+        publisher.signal(signal.SIGKILL)          # the controller crashes
+        publisher.wait(5.0)
+        t_kill = time.time()
+        assert w.wait_for_message('/hw/servo', 5.0, lambda m: m.main_pulse_us == 1500.0
+                                  and stamp_to_s(m.header.stamp) >= t_kill) is not None
+        servo = list(w.messages['/hw/servo'])
+        last_active = max(i for i, m in enumerate(servo) if abs(m.main_pulse_us - ACTIVE_PULSE) < 0.5)
+        first = next(m for m in servo[last_active:] if m.main_pulse_us == 1500.0)
+        t_first = stamp_to_s(first.header.stamp)
+        last_cmd = max(t for t in (stamp_to_s(c.header.stamp) for c in w.messages['/winch/command']) if t <= t_first)
+        reaction = t_first - last_cmd
+        print(f'watchdog reaction: {reaction * 1000:.1f} ms after the last command')
+        assert WATCHDOG_S <= reaction <= WATCHDOG_S + FRAME_S + JITTER_S
+        sensors = w.wait_for_message('/winch/sensors', 5.0, lambda m: m.fault_flags & WinchSensors.FAULT_COMMAND_STALE)
+        assert sensors is not None and sensors.main_pulse_us == 1500.0
+        assert w.wait_for(lambda: driver_status(w, lambda s: 'command stale' in s.message) is not None, 5.0)
+    finally:
+        publisher.stop()
+
+
+def test_estop_neutral_within_one_frame_latched_and_rearm(watcher, driver_factory):
+    w = watcher
+    proc, seam, cmd = up_and_following(w, driver_factory)
+    client = w.node.create_client(EStop, '/winch_driver/estop')
+    assert client.wait_for_service(timeout_sec=10.0)
+    t_call = time.time()
+    future = client.call_async(EStop.Request(rearm=False, origin='test'))
+    assert w.wait_for(future.done, 10.0)
+    t_answer = time.time()
+    resp = future.result()
+    assert resp.success and resp.fault_flags & WinchSensors.FAULT_ESTOP
+    first = w.wait_for_message('/hw/servo', 5.0, lambda m: m.main_pulse_us == 1500.0
+                               and stamp_to_s(m.header.stamp) >= t_call)
+    assert first is not None
+    reaction = stamp_to_s(first.header.stamp) - t_call
+    print(f'e-stop reaction: {reaction * 1000:.1f} ms after the service call')
+    # neutral is written inside the service call, before the answer, not at the next frame
+    assert stamp_to_s(first.header.stamp) <= t_answer
+    assert reaction <= FRAME_S + ESTOP_ALLOWANCE_S
+    # latched: armed commands keep coming, pulses stay neutral
+    n = w.count('/hw/servo')
+    assert w.wait_for(lambda: w.count('/hw/servo') > n + 10, 5.0)
+    assert all(m.main_pulse_us == 1500.0 for m in w.messages['/hw/servo'][n:])
+    assert driver_status(w, lambda s: 'e-stop by test' in s.message) is not None
+    resp = w.call(EStop, '/winch_driver/estop', EStop.Request(rearm=True, origin='test'), 10.0)
+    assert resp.success, resp.message
+    assert wait_pulse(w, ACTIVE_PULSE, 5.0) is not None
+
+
+TRIPS = [
+    # (name, extra parameters, what the seam does, fault bit, words in the cause)
+    ('main_overcurrent', (), dict(main_a=-33.0), WinchSensors.FAULT_MAIN_OVERCURRENT, 'peak'),
+    ('undervoltage', ('battery_hold_s:=0.2',), dict(battery_v=15.0), WinchSensors.FAULT_UNDERVOLTAGE, 'battery'),
+    ('storage_overspeed', (), dict(storage_a=-25.0), WinchSensors.FAULT_STORAGE_OVERSPEED, 'storage motor speed'),
+    ('encoder_stale', (), dict(encoder_on=False, main_a=8.0), WinchSensors.FAULT_ENCODER_STALE, 'encoder'),
+    ('sensor_range', (), dict(main_ratio=0.999), WinchSensors.FAULT_SENSOR_RANGE, 'outside its valid range'),
+    ('device_detached', (), dict(analog_on=False), WinchSensors.FAULT_DEVICE_DETACHED, 'no analog sensor reading'),
+]
+
+
+@pytest.mark.parametrize('name,params,seam_values,bit,words', TRIPS, ids=[t[0] for t in TRIPS])
+def test_trip_drives_neutral_and_reports_the_cause(watcher, driver_factory, name, params, seam_values, bit, words):
+    w = watcher
+    proc, seam, cmd = up_and_following(w, driver_factory, *params)
+    if name == 'storage_overspeed':
+        cmd.storage_v = 12.0
+        assert w.wait_for_message('/hw/servo', 5.0, lambda m: m.storage_pulse_us == 1750.0)
+    seam.set(**seam_values)
+    sensors = w.wait_for_message('/winch/sensors', 10.0, lambda m: m.fault_flags & bit)
+    assert sensors is not None, proc.output()
+    assert wait_pulse(w, 1500.0, 5.0) is not None
+    status = w.wait_for(lambda: driver_status(w, lambda s: words in s.message) is not None, 5.0)
+    assert status, [s.message for a in w.messages['/diagnostics'] for s in a.status]
+    # latched while the controller keeps sending armed commands
+    n = w.count('/hw/servo')
+    assert w.wait_for(lambda: w.count('/hw/servo') > n + 5, 5.0)
+    assert all(m.main_pulse_us == 1500.0 for m in w.messages['/hw/servo'][n:])
+    assert proc.alive()
+
+
+def test_bad_parameter_refused_with_reason_node_keeps_running(watcher, driver_factory):
+    w = watcher
+    proc, seam, cmd = up_and_following(w, driver_factory)
+    req = SetParameters.Request(parameters=[Parameter(name='watchdog_timeout_s', value=ParameterValue(
+        type=ParameterType.PARAMETER_DOUBLE, double_value=5.0))])
+    resp = w.call(SetParameters, '/winch_driver/set_parameters', req, 10.0)
+    result = resp.results[0]
+    assert not result.successful
+    assert 'watchdog_timeout_s' in result.reason and '5' in result.reason and '0.5' in result.reason
+    n = w.count('/hw/servo')
+    assert w.wait_for(lambda: w.count('/hw/servo') > n + 5, 5.0) and proc.alive()
+    assert w.last('/hw/servo').main_pulse_us == ACTIVE_PULSE
+
+
+def test_phidget_backend_without_devices_fails_configure_clearly_and_keeps_running(watcher, driver_factory):
+    w = watcher
+    proc = driver_factory('backend:=phidget', 'attach_timeout_ms:=200', 'configure_retry_s:=5.0')
+    assert w.wait_for(lambda: driver_status(w, lambda s: 'did not attach' in s.message) is not None, 20.0), \
+        proc.output()
+    status = driver_status(w, lambda s: 'did not attach' in s.message)
+    assert status.level == status.ERROR and '54757' in status.message
+    resp = w.call(EStop, '/winch_driver/estop', EStop.Request(rearm=False, origin='test'), 10.0)
+    assert resp.success and 'not configured' in resp.message
+    assert proc.alive()
