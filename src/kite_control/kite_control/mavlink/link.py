@@ -11,6 +11,7 @@ import errno
 import math
 import os
 import select
+import socket
 import termios
 import threading
 import time
@@ -137,6 +138,11 @@ class Connection:
             self.error = f'cannot open {self.url}: {getattr(exc, "strerror", None) or exc}'
             self._port = None
             return False
+        if self.datagram:
+            try:  # room for a burst of datagrams while the reader is descheduled
+                self._port.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+            except OSError:
+                pass
         self.opens += 1
         self.error = ''
         return True

@@ -22,6 +22,7 @@ from kite_common.node_params import ParamTable
 from kite_common.params import ParamSpec
 from kite_common.qos import LATCHED, STREAM
 from kite_control.mavlink.bridge import Bridge, BridgeSettings
+from kite_control.mavlink.release import NO_ACK, ReleaseResult
 from kite_control.mavlink.winch_status import WinchSnapshot
 from kite_interfaces.msg import GliderState, LinkStatus, PitchSetpoint, WinchState
 from kite_interfaces.srv import ReleaseCable
@@ -162,9 +163,15 @@ class BridgeNode(Node):
         servo = req.servo or p['release_servo']
         pulse = req.pulse_us or p['release_pulse_us']
         self.get_logger().warning(f'cable release asked by {req.origin or "(unnamed)"}: servo {servo} -> {pulse} us')
-        r = self.bridge.release(servo, pulse, p['release_timeout_s'], p['release_retries'])
+        try:
+            r = self.bridge.release(servo, pulse, p['release_timeout_s'], p['release_retries'])
+        except Exception as exc:  # noqa: BLE001 - the caller always gets an answer
+            r = ReleaseResult(False, NO_ACK, 0, f'release failed: {type(exc).__name__}: {exc}')
         resp.success, resp.mav_result, resp.attempts, resp.message = r.success, r.mav_result, r.attempts, r.message
-        (self.get_logger().info if r.success else self.get_logger().error)(f'cable release: {r.message}')
+        if r.success:
+            self.get_logger().info(f'cable release: {r.message}')
+        else:
+            self.get_logger().error(f'cable release: {r.message}')
         return resp
 
     def _on_params(self, changed: dict) -> None:
