@@ -8,11 +8,11 @@ nodes:
     lifecycle: true
     parameters:
       backend: phidget
+      autostart: false                      # kite up configures and activates it
   - name: estimator
     package: kite_control
     executable: estimator
-    parameters:
-      estimator: lag
+    parameters: {}
   - name: controller
     package: kite_control
     executable: controller

@@ -16,11 +16,11 @@ nodes:
     lifecycle: true
     parameters:
       backend: sim                          # hardware seam topics /hw/encoder, /hw/analog, /hw/servo
+      autostart: false                      # kite up configures and activates it
   - name: estimator
     package: kite_control
     executable: estimator
-    parameters:
-      estimator: lag
+    parameters: {}
   - name: controller
     package: kite_control
     executable: controller

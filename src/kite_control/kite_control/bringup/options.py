@@ -40,8 +40,8 @@ def apply_options(profile: Profile, record_dir: Optional[str] = None, console_po
         p.node(RECORDER).parameters['output_dir'] = record_dir
         p.shutdown_order = [n for n in p.shutdown_order if n != RECORDER] + [RECORDER]
     if console_port is not None:
-        if not 1 <= console_port <= 65535:
-            raise OptionError(f'--console-port {console_port}: must be 1..65535')
+        if not 0 <= console_port <= 65535:
+            raise OptionError(f'--console-port {console_port}: must be 0..65535 (0: any free port)')
         if not p.has('console'):
             raise OptionError(f'--console-port: profile {p.path} has no console node')
         p.node('console').parameters['port'] = int(console_port)

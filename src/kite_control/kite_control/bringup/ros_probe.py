@@ -42,9 +42,29 @@ class GraphProbe:
         finally:
             self.node.destroy_client(client)
 
+    def state(self, node_name: str, timeout_s: float = 5.0) -> int:
+        """The node's lifecycle state id (lifecycle_msgs/State), or -1 if it does not answer."""
+        from lifecycle_msgs.srv import GetState
+        r = self.call(GetState, f'/{node_name}/get_state', GetState.Request(), timeout_s)
+        return int(r.current_state.id) if r is not None else -1
+
     def configure_and_activate(self, node_name: str, timeout_s: float = 15.0) -> bool:
-        return (self.lifecycle(node_name, Transition.TRANSITION_CONFIGURE, timeout_s)
-                and self.lifecycle(node_name, Transition.TRANSITION_ACTIVATE, timeout_s))
+        """Bring a lifecycle node to active from wherever it is (a node may autostart itself)."""
+        from lifecycle_msgs.msg import State
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            now = self.state(node_name, max(0.5, deadline - time.monotonic()))
+            if now == State.PRIMARY_STATE_ACTIVE:
+                return True
+            if now == State.PRIMARY_STATE_UNCONFIGURED:
+                self.lifecycle(node_name, Transition.TRANSITION_CONFIGURE, timeout_s)
+            elif now == State.PRIMARY_STATE_INACTIVE:
+                self.lifecycle(node_name, Transition.TRANSITION_ACTIVATE, timeout_s)
+            elif now in (-1, State.PRIMARY_STATE_FINALIZED):
+                return False
+            else:  # a transition in progress
+                time.sleep(0.05)
+        return False
 
     def call(self, srv_type, name: str, request, timeout_s: float = 2.0):
         """Call a service; None if it is not there or does not answer within timeout_s."""
