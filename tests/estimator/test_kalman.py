@@ -139,3 +139,24 @@ def test_events_older_than_max_late_are_dropped_and_a_count_jump_reinitialises()
     assert est.stats['reinits'] >= 1
     assert abs(out.cable_speed_mps - r.speed_mps[-1]) < 0.02
     assert out.cable_length_m == pytest.approx(r.length_m[-1] + jump * 2 * math.pi / COUNTS_PER_REV / K, abs=0.01)
+
+
+def test_events_delivered_in_batches_are_run_on_their_own_times():
+    # as a 50 Hz loop (the batch runner) delivers them: two or three events per period, all received at the
+    # period's end with that moment's currents; the filter must use the events' device times
+    r = simulate(4.0, lambda t: 12.0, lambda t: 60.0 + 30.0 * math.sin(4.0 * t), omega0=400.0)
+    batched = []
+    for s in r.samples:
+        t_end = math.ceil(s.t_s / 0.02 - 1e-9) * 0.02
+        batched.append(dataclasses.replace(s, t_s=t_end))
+    est = KalmanEstimator()
+    out = run(est, batched)
+    sel = r.t > 1.0
+    t_end = np.array([s.t_s for s in batched])
+    true_v = np.interp(t_end, r.t, r.speed_mps)
+    speed = np.array([o.cable_speed_mps for o in out])
+    assert np.sqrt(np.mean((speed[sel] - true_v[sel]) ** 2)) < 0.01
+    assert est.stats['encoder_rejected'] <= 3 and est.stats['reinits'] == 0
+    tension = np.array([o.tension_n for o in out])
+    true_t = 60.0 + 30.0 * np.sin(4.0 * t_end)
+    assert np.sqrt(np.mean((tension[sel] - true_t[sel]) ** 2)) < 8.0

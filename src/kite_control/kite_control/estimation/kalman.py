@@ -51,7 +51,9 @@ KALMAN_SPECS = [
 ]
 
 REINIT_AFTER_REJECTS = 5       # consecutive rejected encoder events: the count jumped, start again from it
-CLOCK_LEAK_S_PER_S = 0.01      # the device-to-receive clock offset may rise this fast (clock rate mismatch)
+HOLD_S = 0.03                  # no new encoder event for this long: run the filter up to the sample time
+CLOCK_LEAK_S_PER_S = 1e-4      # the device-to-receive clock offset may rise this fast (100 ppm clock drift);
+#                                a 0.1 ms error in an event's time is 0.02 rad at 200 rad/s: keep it small
 INIT_SPEED_SIGMA_RADPS = 50.0
 INIT_TENSION_SIGMA_N = 150.0
 
@@ -116,13 +118,15 @@ class KalmanEstimator:
     def reset(self) -> None:
         self._x: Optional[List[float]] = None
         self._P: Optional[Mat] = None
-        self._t: Optional[float] = None
+        self._t: Optional[float] = None          # the filter's time, on the encoder's device clock, s
+        self._t_sample: Optional[float] = None   # the last sample's time, s
+        self._last_analog = None
         self._u_prev = 0.0
         self._offset: Optional[float] = None      # receive time - device time of encoder events, s
         self._offset_t: Optional[float] = None
-        self._last_event: Optional[Tuple[float, int]] = None
         self._recent_events: deque = deque(maxlen=16)
         self._rejects = 0
+        self._dropped_in_row = 0
         self.stats = {'encoder_updates': 0, 'encoder_repeats': 0, 'encoder_late': 0, 'encoder_dropped_late': 0,
                       'encoder_rejected': 0, 'voltage_updates': 0, 'voltage_rejected': 0, 'reinits': 0}
         for f in (self._main_i, self._storage_i, self._battery):
@@ -196,84 +200,122 @@ class KalmanEstimator:
         self._x = [motor_angle_rad(s.encoder_count), omega, tension]
         self._P = [[self._r_enc, 0.0, 0.0], [0.0, INIT_SPEED_SIGMA_RADPS ** 2, 0.0],
                    [0.0, 0.0, INIT_TENSION_SIGMA_N ** 2]]
-        self._last_event = (s.encoder_event_time_s, s.encoder_count)
         self._recent_events.clear()
-        self._recent_events.append(self._last_event)
+        self._recent_events.append((s.encoder_event_time_s, s.encoder_count))
+        self._t = s.encoder_event_time_s
+        self._offset, self._offset_t = s.t_s - s.encoder_event_time_s, s.t_s
+        self._dropped_in_row = 0
         self._rejects = 0
 
     # -- measurements --------------------------------------------------------------------------------
-    def _encoder(self, s: SensorSample, torque_nm: float) -> None:
+    def _device_time(self, s: SensorSample) -> float:
+        """The sample's receive time on the device clock (what the analog readings and the output refer to)."""
+        return s.t_s - self._offset
+
+    def _advance(self, t_to: float, torque_nm: float) -> None:
+        """Predict the filter forward to t_to; the torque over the step as the mean of its two ends."""
+        dt = t_to - self._t
+        if dt > 0.0:
+            self._predict(dt, 0.5 * (self._u_prev + torque_nm))
+            self._t = t_to
+        self._u_prev = torque_nm
+
+    def _encoder(self, s: SensorSample, torque_nm: float) -> bool:
+        """Use the sample's encoder event; True if it was a new one."""
         event = (s.encoder_event_time_s, s.encoder_count)
         if event in self._recent_events:
             self.stats['encoder_repeats'] += 1   # the same event again: no new information
-            return
+            return False
         self._recent_events.append(event)
-        # lower envelope of the receive-minus-device time: the least-delayed event defines "on time"
+        # device time -> receive clock: the lower envelope of receive minus device time (the least delayed
+        # event is taken as on time), allowed to creep up slowly in case the two clocks run at different rates
         off = s.t_s - s.encoder_event_time_s
-        if self._offset is not None:
-            self._offset += CLOCK_LEAK_S_PER_S * max(0.0, s.t_s - self._offset_t)
-        if self._offset is None or off < self._offset:
+        self._offset += CLOCK_LEAK_S_PER_S * max(0.0, s.t_s - self._offset_t)
+        if off < self._offset:
             self._offset = off
         self._offset_t = s.t_s
-        late_s = off - self._offset
-        if late_s > self._max_late_s:
-            self.stats['encoder_dropped_late'] += 1
-            return
-        if self._last_event is not None and s.encoder_event_time_s < self._last_event[0]:
-            self.stats['encoder_late'] += 1     # out of order: an older event after a newer one
-        else:
-            self._last_event = event
+        t_event = s.encoder_event_time_s
+        self._dropped_in_row = 0 if t_event >= self._t - self._max_late_s else self._dropped_in_row
         z = motor_angle_rad(s.encoder_count)
-        # the angle at the event time: referred back through the model by late_s (exact, as _transition)
-        phi, gamma = self._transition(-late_s)
-        h = phi[0]
-        z_pred = self._h_dot_x(h) + gamma[0] * torque_nm / self._J
-        if self._update(z, h, z_pred, self._r_enc):
+        if t_event >= self._t:
+            self._advance(t_event, torque_nm)   # in order: the filter runs on the events' own times
+            h, z_pred, r = [1.0, 0.0, 0.0], self._x[0], self._r_enc
+        else:
+            late_s = self._t - t_event
+            if late_s > self._max_late_s:
+                self.stats['encoder_dropped_late'] += 1
+                self._dropped_in_row += 1
+                if self._dropped_in_row >= REINIT_AFTER_REJECTS:
+                    self.stats['reinits'] += 1   # the device clock went back (a reset): start again from it
+                    self._init_state(s)
+                return True
+            # an event older than the filter's time: the angle then, referred back through the model, with
+            # the process noise over the gap added to its variance (the state now already saw that gap)
+            self.stats['encoder_late'] += 1
+            phi, gamma = self._transition(-late_s)
+            h = phi[0]
+            z_pred = self._h_dot_x(h) + gamma[0] * torque_nm / self._J
+            r = self._r_enc + self._process_noise(late_s, self._transition(late_s)[1])[0][0]
+        if self._update(z, h, z_pred, r):
             self.stats['encoder_updates'] += 1
             self._rejects = 0
-            return
+            return True
         self.stats['encoder_rejected'] += 1
         self._rejects += 1
         if self._rejects >= REINIT_AFTER_REJECTS:
             self.stats['reinits'] += 1
             self._init_state(s)
+        return True
 
-    def _voltage(self, s: SensorSample) -> None:
-        h = [0.0, self._ke, 0.0]  # eq 3.24: V - R i = K_e omega
+    def _voltage(self, s: SensorSample, torque_nm: float) -> None:
+        """V - R i = K_e omega at the sample time (eq 3.24), once per distinct analog reading."""
+        key = (s.main_applied_voltage_v, s.main_current_a, s.storage_current_a)
+        if key == self._last_analog:
+            return
+        self._last_analog = key
+        gap = self._device_time(s) - self._t
+        phi, gamma = self._transition(gap)
+        ke = self._ke
+        h = [ke * phi[1][0], ke * phi[1][1], ke * phi[1][2]]
+        z_pred = self._h_dot_x(h) + ke * gamma[1] * torque_nm / self._J
+        r = self._r_volt + (ke * ke * self._process_noise(abs(gap), gamma)[1][1] if gap else 0.0)
         z = s.main_applied_voltage_v - self._r * s.main_current_a
-        if self._update(z, h, self._h_dot_x(h), self._r_volt):
+        if self._update(z, h, z_pred, r):
             self.stats['voltage_updates'] += 1
         else:
             self.stats['voltage_rejected'] += 1
 
     # -- the estimator interface ---------------------------------------------------------------------
     def update(self, s: SensorSample) -> StateEstimate:
-        dt = None if self._t is None else s.t_s - self._t
+        dt = None if self._t_sample is None else s.t_s - self._t_sample
+        u = self.model.drive_torque(s.main_current_a, s.storage_current_a)
         if self._x is None or (dt is not None and dt > self._reset_gap_s):
             if self._x is not None:
                 self.stats['reinits'] += 1
-                self._offset = None
             self._init_state(s)
-            self._t = s.t_s
-            self._u_prev = self.model.drive_torque(s.main_current_a, s.storage_current_a)
-        else:
-            u = self.model.drive_torque(s.main_current_a, s.storage_current_a)
-            if dt > 0.0:
-                # the torque between two samples taken as the mean of both (first-order hold)
-                self._predict(dt, 0.5 * (self._u_prev + u))
-                self._t = s.t_s
             self._u_prev = u
-            self._encoder(s, u)
+            self._last_analog = None
+        else:
+            new_event = self._encoder(s, u)
+            if not new_event and self._device_time(s) - self._t > HOLD_S:
+                self._advance(self._device_time(s), u)   # the encoder is silent (standing still, dropped out)
             if self._use_voltage:
-                self._voltage(s)
-        return self._estimate(s, dt if dt is not None else 0.0)
+                self._voltage(s, u)
+        if dt is None or dt >= 0.0:
+            self._t_sample = s.t_s
+        return self._estimate(s, dt if dt is not None else 0.0, u)
 
-    def _estimate(self, s: SensorSample, dt: float) -> StateEstimate:
+    def _estimate(self, s: SensorSample, dt: float, torque_nm: float) -> StateEstimate:
         step = max(dt, 0.0)
         i_main = self._main_i.update(s.main_current_a, step)
         i_storage = self._storage_i.update(s.storage_current_a, step)
         v_batt = self._battery.update(s.battery_voltage_v, step)
-        theta, omega, tension_state = self._x
+        # the state at the sample time (the filter itself stays at its last measurement's time)
+        phi, gamma = self._transition(self._device_time(s) - self._t)
+        u = torque_nm / self._J
+        x = self._x
+        theta, omega, tension_state = (phi[i][0] * x[0] + phi[i][1] * x[1] + phi[i][2] * x[2] + gamma[i] * u
+                                       for i in range(3))
         k = self._k
         omega_dot = (self.model.drive_torque(i_main, i_storage) + tension_state / k - self._b * omega) / self._J
         speed = omega / k
