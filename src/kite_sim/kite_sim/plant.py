@@ -398,7 +398,9 @@ class Plant:
             self.log.set(t, ev.EVENT_SLACK, True)
         elif self.tether == SLACK and not self.crashed and x[L] >= x[S] and x[LD] >= x[SD]:
             m = self.glider.mass_kg + self.cable_kpm * x[L]
-            v = jerk_speed(m, x[LD], self.winch.mass_kg, x[SD])
+            mw = self.winch.mass_kg
+            v = jerk_speed(m, x[LD], mw, x[SD])
+            x[EMECH] += 0.5 * mw * (v * v - x[SD] * x[SD])   # work of the impulsive tension on the winch
             x[LD] = x[SD] = v
             x[S] = x[L]
             self.tether, changed = TAUT, True

@@ -8,6 +8,7 @@ offers /sim/inject_fault and /sim/reset. All physics is in kite_sim.plant; this 
 # parameter is annotated with the class itself, not its name as a string.
 import gc
 import math
+import os
 import sys
 import time
 from typing import Optional
@@ -54,6 +55,10 @@ SPECS = [
               'default Riddell Airfield, thesis 10.4, approximate)', -90.0, 90.0),
     ParamSpec('home_lon_deg', 144.68, 'longitude of the winch (scenario site.lon_deg)', -180.0, 180.0),
     ParamSpec('home_alt_m', 300.0, 'altitude of the winch above mean sea level (scenario site.alt_m)', -500.0, 9000.0),
+    ParamSpec('realtime_priority', 10, 'SCHED_FIFO priority of the stepping thread (0: normal scheduling); needs '
+              'CAP_SYS_NICE, else `nice` is tried', 0, 99, read_only=True),
+    ParamSpec('nice', -10, 'niceness of the stepping thread when it is not real-time (below 0 needs CAP_SYS_NICE)',
+              -20, 19, read_only=True),
     ParamSpec('start_airborne', False, 'start with the glider already flying on the tether (kite up --mode)'),
 ]
 
@@ -85,6 +90,7 @@ class SimNode(Node):
     def __init__(self):
         super().__init__('sim')
         self.p = ParamTable(self, SPECS, on_change=self._on_params)
+        self.scheduling = self._ask_cpu(self.p['realtime_priority'], self.p['nice'])
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.plant = None
         self.load_error = ''
@@ -113,6 +119,25 @@ class SimNode(Node):
                                f"MAVLink on {self.p['mavlink_url']}")
 
     # ---- set-up ----------------------------------------------------------------------------
+    def _ask_cpu(self, rt_priority: int, nice: int) -> str:
+        """Scheduling for this thread (which steps the plant) and the executor threads it starts.
+
+        On a busy machine a normal thread wakes up to 10 ms late (docs/perf/sim_node.md); SCHED_FIFO makes
+        the 100 Hz step preempt batch work. The node uses ~15 % of a core, and the kernel's real-time
+        throttling (sched_rt_runtime_us) bounds what a runaway loop could take."""
+        log = self.get_logger()
+        if rt_priority > 0:
+            try:
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))  # Linux: this thread
+                return f'SCHED_FIFO {rt_priority}'
+            except (OSError, AttributeError) as exc:
+                log.warning(f'realtime_priority {rt_priority} refused ({exc}); trying nice {nice}')
+        try:
+            os.setpriority(os.PRIO_PROCESS, 0, nice)
+        except OSError as exc:
+            log.warning(f'nice {nice} refused ({exc.strerror}): normal scheduling')
+        return f'nice {os.getpriority(os.PRIO_PROCESS, 0)}'
+
     def _emulator_settings(self) -> EmulatorSettings:
         return EmulatorSettings(telemetry_rate_hz=self.p['telemetry_rate_hz'], home_lat_deg=self.p['home_lat_deg'],
                                 home_lon_deg=self.p['home_lon_deg'], home_alt_m=self.p['home_alt_m'],
@@ -278,9 +303,10 @@ class SimNode(Node):
             return ERROR, f'no plant: {self.load_error}', values
         truth = self.plant.truth()
         wall = time.monotonic() - self._start_s
-        values.update({'sim_time_s': round(self.plant.t, 3), 'sim_behind_wall_s': round(wall - (self.plant.t -
-                                                                                                  self._sim_t0), 3),
-                       'events': int(getattr(truth, 'events', 0)), 'active_faults': self._active_faults(),
+        behind = wall - (self.plant.t - self._sim_t0)
+        values.update({'sim_time_s': round(self.plant.t, 3), 'sim_behind_wall_s': round(behind, 3),
+                       'scheduling': self.scheduling, 'events': int(getattr(truth, 'events', 0)),
+                       'active_faults': self._active_faults(),
                        'pulse_age_s': round(time.monotonic() - self._servo_rx_s, 3) if self._servo else 'never'})
         frac = self.schedule.on_schedule_fraction
         if frac < 0.999:

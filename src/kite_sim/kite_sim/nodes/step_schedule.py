@@ -3,8 +3,9 @@
 Each timer call reports the time it was due and the time it actually ran. A call more than
 `late_threshold_s` after its due time is late; periods the timer skipped altogether (it runs behind
 by more than a period) are missed, and the plant is stepped over them so that simulated time
-keeps up with the wall clock. Lateness is kept in a fine histogram, so percentiles cover the
-whole run in constant memory.
+keeps up with the wall clock. The first call only starts the schedule (its due time is set when
+the timer is made, before the node spins). Lateness is kept in a fine histogram, so percentiles
+cover the whole run in constant memory.
 """
 from __future__ import annotations
 
@@ -35,9 +36,10 @@ class StepSchedule:
         self._hist = [0] * N_BINS
 
     def record(self, due_ns: int, ran_ns: int) -> StepVerdict:
-        periods = 1
-        if self._last_due_ns is not None:
-            periods = max(1, int(round((due_ns - self._last_due_ns) / self.period_ns)))
+        if self._last_due_ns is None:  # the schedule starts here, on the timer's grid point just passed
+            self._last_due_ns = due_ns + max(0, ran_ns - due_ns) // self.period_ns * self.period_ns
+            return StepVerdict(1, 0.0, True)
+        periods = max(1, int(round((due_ns - self._last_due_ns) / self.period_ns)))
         self._last_due_ns = due_ns
         lateness = max(0.0, (ran_ns - due_ns) * 1e-9)
         ok = lateness <= self.late_threshold_s
