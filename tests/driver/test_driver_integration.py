@@ -154,6 +154,7 @@ def test_trip_drives_neutral_and_reports_the_cause(watcher, driver_factory, name
     w = watcher
     proc, seam, cmd = up_and_following(w, driver_factory, *params)
     if name == 'storage_overspeed':
+        seam.set(storage_a=4.0)                   # holding the drum taut
         cmd.storage_v = 12.0
         assert w.wait_for_message('/hw/servo', 5.0, lambda m: m.storage_pulse_us == 1750.0)
     seam.set(**seam_values)

@@ -131,8 +131,9 @@ def test_main_i2t_trip_against_continuous_rating():
 
 def test_storage_overspeed_trip():
     r = Rig()
-    r.storage_v = 12.0
+    r.storage_v, r.storage_a = 12.0, 4.0
     r.run(0.5)
+    assert not r.s.faults
     r.storage_a = -20.0         # driven by the drum: (12 + 0.4615*20)/0.0094 = 2259 rad/s
     out = r.run(0.3)
     assert neutral(out) and out.faults & S.STORAGE_OVERSPEED and 'rad/s' in out.cause
@@ -212,7 +213,7 @@ def test_new_faults_are_reported_once():
 
 def test_storage_overdrive_window_bounded():
     r = Rig()
-    r.storage_v = -23.0                               # launch: storage overdriven (Figure 10.3)
+    r.storage_v, r.storage_a = -23.0, -8.0            # launch: storage overdriven (Figure 10.3)
     out = r.run(1.0)
     assert out.storage_pulse_us == pytest.approx(1500 - 500 * 23 / 24) and not out.storage_saturated
     assert any('opened' in line for line in r.s.take_log())
@@ -239,3 +240,18 @@ def test_waiting_for_first_readings_holds_neutral_without_latching():
     s.on_command(2.02, 6.0, 0.0, True, 2)
     out = s.frame(2.03)
     assert out.faults == 0 and out.main_pulse_us > 1500.0
+
+
+def test_storage_unloaded_runaway_trip_and_no_trip_when_loaded():
+    r = Rig()
+    r.storage_v, r.storage_a = 8.0, 4.0            # holding the drum taut: 4 A (field value)
+    assert not r.run(2.0).faults
+    r.storage_a = 0.0                              # belt slipped (kite_sim storage_overspeed): no current
+    out = r.run(0.4)
+    assert not out.faults                          # not within the 0.5 s hold
+    out = r.run(0.6)
+    assert neutral(out) and out.faults & S.STORAGE_OVERSPEED and 'unloaded' in out.cause
+    # at a low storage voltage no current is normal: no trip
+    r2 = Rig()
+    r2.storage_v, r2.storage_a = 2.0, 0.0
+    assert not r2.run(2.0).faults

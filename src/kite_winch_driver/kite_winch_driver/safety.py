@@ -60,6 +60,10 @@ class SafetySettings:
     main_i2t_limit_a2s: float = 6850.0      # integral of (i^2 - I_cont^2): 10 s at the peak current
     storage_speed_limit_radps: float = 1850.0  # 1.5 x the 12 V motor's free speed (11,800 rpm)
     storage_speed_hold_s: float = 0.1
+    storage_unloaded_current_a: float = 0.5  # |filtered current| below this while driven: belt slipped,
+    storage_unloaded_voltage_v: float = 3.0  # the motor runs away unloaded (0 A disables the check)
+    storage_unloaded_hold_s: float = 0.5
+    storage_current_filter_s: float = 0.2   # low-pass of the storage current for that check (noise 0.25 A)
     storage_resistance_ohm: float = 0.4615  # for the back-emf speed estimate
     storage_k_e_vs_per_rad: float = 0.0094
     battery_min_v: float = 18.0             # 24 V lead acid: ~20 % sag at launch is allowed (Fig 10.32)
@@ -94,6 +98,7 @@ class Readings:
     encoder_events: int = 0
     encoder_time: Optional[float] = None
     storage_speed_radps: float = 0.0
+    storage_current_filtered_a: float = 0.0
     i2t_a2s: float = 0.0
 
 
@@ -136,6 +141,7 @@ class Safety:
         self._t_active = 0.0
         self._over_peak_since: Optional[float] = None
         self._overspeed_since: Optional[float] = None
+        self._unloaded_since: Optional[float] = None
         self._low_battery_since: Optional[float] = None
         self._bad_sensors: Dict[str, str] = {}
         self._detached: Dict[str, str] = {}
@@ -234,7 +240,7 @@ class Safety:
             self._check_main_current(t, dt)
         if ok_storage:
             r.storage_current_a = current_from_1122_ratio(storage_ratio)
-            self._check_storage_speed(t)
+            self._check_storage_speed(t, dt)
         if ok_batt:
             r.battery_v = voltage_from_1135(battery_sensor_v)
             self._check_battery(t)
@@ -244,6 +250,9 @@ class Safety:
             self._bad_sensors.pop(what, None)
             return True
         cause = f'{what} = {value!r} outside its valid range [{lo:g}, {hi:g}]'
+        if 'current' in what and math.isfinite(value):
+            cause += (f' (beyond {abs(current_from_1122_ratio(lo if value < lo else hi)):.0f} A, '
+                      'or the sensor is disconnected)')
         self._bad_sensors[what] = cause
         self._trip(SENSOR_RANGE, cause)
         return False
@@ -264,7 +273,7 @@ class Safety:
             self._trip(MAIN_OVERCURRENT, f'main current I^2t {r.i2t_a2s:.0f} A^2s above {s.main_i2t_limit_a2s:g} A^2s '
                                          f'(continuous rating {s.main_cont_a:g} A)')
 
-    def _check_storage_speed(self, t: float) -> None:
+    def _check_storage_speed(self, t: float, dt: float) -> None:
         s, r = self.settings, self.readings
         # back-emf estimate of the storage motor speed: omega = (V - R i) / K_e (eq 3.24, quasi-static)
         r.storage_speed_radps = ((self._out.storage_applied_v - s.storage_resistance_ohm * r.storage_current_a)
@@ -276,6 +285,19 @@ class Safety:
                                               f'estimate) above {s.storage_speed_limit_radps:g} rad/s')
         else:
             self._overspeed_since = None
+        # a driven motor drawing no current has lost its load (belt slip): it runs away at free speed or more
+        a = min(1.0, dt / s.storage_current_filter_s) if s.storage_current_filter_s > 0 else 1.0
+        r.storage_current_filtered_a += a * (r.storage_current_a - r.storage_current_filtered_a)
+        v = self._out.storage_applied_v
+        if (s.storage_unloaded_current_a > 0 and abs(v) > s.storage_unloaded_voltage_v
+                and abs(r.storage_current_filtered_a) < s.storage_unloaded_current_a):
+            self._unloaded_since = t if self._unloaded_since is None else self._unloaded_since
+            if t - self._unloaded_since >= s.storage_unloaded_hold_s:
+                self._trip(STORAGE_OVERSPEED, f'storage drive unloaded (belt slip, motor running away): '
+                                              f'{r.storage_current_filtered_a:.2f} A at {v:.1f} V for '
+                                              f'{t - self._unloaded_since:.2f} s')
+        else:
+            self._unloaded_since = None
 
     def _check_battery(self, t: float) -> None:
         s, r = self.settings, self.readings
