@@ -4,7 +4,9 @@ import threading
 import time
 
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
 from mavlink_peer import Gcs, free_udp_port, mavlink
+from std_srvs.srv import Trigger
 
 from kite_common.qos import STREAM
 from kite_interfaces.msg import HwAnalog, HwEncoder, HwServo, SimTruth
@@ -48,7 +50,6 @@ def sim():
     watcher = Watcher('sim_node_test')
     for msg_type, topic in ((SimTruth, '/sim/truth'), (HwEncoder, '/hw/encoder'), (HwAnalog, '/hw/analog')):
         watcher.subscribe(msg_type, topic, STREAM, keep=20000)
-    from diagnostic_msgs.msg import DiagnosticArray
     watcher.subscribe(DiagnosticArray, '/diagnostics')
     feed = ServoFeed(watcher)
     try:
@@ -63,7 +64,6 @@ def sim():
 
 
 def reset(watcher):
-    from std_srvs.srv import Trigger
     res = watcher.call(Trigger, '/sim/reset', Trigger.Request(), 10.0)
     assert res.success, res.message
     assert watcher.wait_for_message('/sim/truth', 10.0, where=lambda m: m.sim_time_s < 1.0 and not m.events
@@ -201,3 +201,4 @@ def test_diagnostics_report_the_step_schedule(sim):
     assert int(values['steps_scheduled']) > 100
     assert int(values['steps_on_schedule']) + int(values['steps_late']) + int(values['steps_missed']) == \
         int(values['steps_scheduled'])
+
