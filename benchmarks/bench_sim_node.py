@@ -108,6 +108,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--duration', type=float, default=600.0, help='seconds of real time to run (default 600)')
     parser.add_argument('--step-period', type=float, default=0.01, help='the node step_period_s (default 0.01)')
+    parser.add_argument('--realtime-priority', type=int, default=None,
+                        help="the node's realtime_priority (default: the node's own, SCHED_FIFO 10; 0: normal)")
+    parser.add_argument('--out', default=str(OUT), help=f'JSON file to write (default {OUT.relative_to(ROOT)})')
     args, _ = parser.parse_known_args()
 
     port = free_udp_port()
@@ -115,6 +118,8 @@ def main() -> int:
     log = tempfile.NamedTemporaryFile(prefix='bench-sim-node-', suffix='.log', delete=False)
     cmd = [exe, '--ros-args', '-p', f'mavlink_url:=udpout:127.0.0.1:{port}', '-p', 'start_airborne:=true',
            '-p', f'step_period_s:={args.step_period}']
+    if args.realtime_priority is not None:
+        cmd += ['-p', f'realtime_priority:={args.realtime_priority}']
     proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     load = Load(port)
     try:
@@ -162,13 +167,15 @@ def main() -> int:
         'lateness_p99_ms': final['lateness_p99_ms'],
         'lateness_max_ms': final['lateness_max_ms'],
         'steps_at_load_start': int(start['steps_scheduled']),
+        'node_scheduling': load.diag.get('scheduling') if load.diag else None,
         'sim_behind_wall_s_at_end': float(load.diag.get('sim_behind_wall_s', 'nan')) if load.diag else None,
         'received_per_s': {k: round(v / elapsed, 1) for k, v in counts.items()},
         'node_exit_code': rc,
         'machine': f'{os.cpu_count()} cores, load average at end {os.getloadavg()[0]:.2f}',
     }
-    OUT.parent.mkdir(parents=True, exist_ok=True)
-    OUT.write_text(json.dumps(result, indent=2) + '\n')
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=2) + '\n')
     print(json.dumps(result, indent=2))
     return 0
 

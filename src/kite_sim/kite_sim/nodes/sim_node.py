@@ -51,8 +51,8 @@ SPECS = [
     ParamSpec('telemetry_rate_hz', 5.0, 'ATTITUDE, VFR_HUD, GLOBAL_POSITION_INT, SYS_STATUS rate (MP2028: 5 Hz)',
               0.1, 100.0),
     ParamSpec('release_servo', 9, 'autopilot servo number wired to the tether release', 1, 255),
-    ParamSpec('home_lat_deg', -37.47, 'latitude of the winch (scenario site.lat_deg unless `set` gives one; '
-              'default Riddell Airfield, thesis 10.4, approximate)', -90.0, 90.0),
+    ParamSpec('home_lat_deg', -37.47, 'latitude of the winch: the scenario site.lat_deg unless `set` gives one '
+              '(default Riddell Airfield, thesis 10.4, approximate); a change takes effect on /sim/reset', -90.0, 90.0),
     ParamSpec('home_lon_deg', 144.68, 'longitude of the winch (scenario site.lon_deg)', -180.0, 180.0),
     ParamSpec('home_alt_m', 300.0, 'altitude of the winch above mean sea level (scenario site.alt_m)', -500.0, 9000.0),
     ParamSpec('realtime_priority', 10, 'SCHED_FIFO priority of the stepping thread (0: normal scheduling); needs '
@@ -172,20 +172,27 @@ class SimNode(Node):
             self._make_timers()
         if 'telemetry_rate_hz' in changed:
             self.emulator.set_telemetry_rate(changed['telemetry_rate_hz'])
-        for key in ('home_lat_deg', 'home_lon_deg', 'home_alt_m', 'release_servo'):
-            if key in changed:
-                setattr(self.emulator.settings, key, changed[key])
+        if 'release_servo' in changed:
+            self.emulator.settings.release_servo = changed['release_servo']
 
     # ---- the real-time step ------------------------------------------------------------------
     def _on_step(self, info: TimerInfo) -> None:
         verdict = self.schedule.record(info.expected_call_time.nanoseconds, self._steady.now().nanoseconds)
         now = time.monotonic()
-        if self.plant is not None:
+        if self.plant is None:
+            return  # no plant, no autopilot: the link stays silent
+        try:
             self._apply_pulses(now)
             # skipped periods are stepped too, so simulated time keeps up with the wall clock
             self.plant.step(verdict.periods * self.p['step_period_s'])
-            self._publish_encoder()
-            self.emulator.poll(now)  # no plant, no autopilot: the link stays silent
+        except (ValueError, ArithmeticError) as exc:  # the model left its validity: stop, say why, await reset
+            self.load_error = f'plant stopped at t = {self.plant.t:.3f} s: {exc}'
+            self.get_logger().error(f'{self.load_error}; /sim/reset restarts the scenario')
+            self.plant = None
+            self.diagnostics.publish_now()
+            return
+        self._publish_encoder()
+        self.emulator.poll(now)
 
     def _apply_pulses(self, now: float) -> None:
         s = self._servo
@@ -300,7 +307,7 @@ class SimNode(Node):
                        'mavlink_received': sum(c.received.values()), 'mavlink_bad_data': c.bad_data,
                        'mavlink_link_lost': self.emulator.link_lost, 'cable_released': self.emulator.released})
         if self.plant is None:
-            return ERROR, f'no plant: {self.load_error}', values
+            return ERROR, f'no plant running: {self.load_error}', values
         truth = self.plant.truth()
         wall = time.monotonic() - self._start_s
         behind = wall - (self.plant.t - self._sim_t0)
