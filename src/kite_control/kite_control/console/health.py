@@ -107,14 +107,17 @@ class HealthBook:
             age = link.get('heartbeat_age_s')
             alarm('error', 'Autopilot link', 'no autopilot heartbeat' + (f' for {age:.1f} s' if age else ''))
         if controller:
-            if controller.get('mode_name') == 'FAULT':
-                alarm('error', 'Controller', 'FAULT: ' + (controller.get('reason') or 'see controller'))
+            said = any(a['source'] == 'Controller' and a['level'] == 'error' for a in alarms)
+            if controller.get('mode_name') == 'FAULT' and not said:   # its diagnostics may say it already
+                reason = controller.get('reason') or 'see controller'
+                alarm('error', 'Controller', reason if reason.startswith('FAULT') else 'FAULT: ' + reason)
             for text in controller.get('limits', []):
                 alarm('warn', 'Controller', text)
         if winch and winch.get('battery_voltage_v') is not None and winch['battery_voltage_v'] < self.battery_low_v:
             alarm('warn', 'Battery', f"battery {winch['battery_voltage_v']:.1f} V below {self.battery_low_v:g} V")
-        alarms.sort(key=lambda a: 0 if a['level'] == 'error' else 1)
-        return {'components': comps, 'alarms': alarms}
+        unique = list({(a['level'], a['source'], a['text']): a for a in alarms}.values())
+        unique.sort(key=lambda a: 0 if a['level'] == 'error' else 1)
+        return {'components': comps, 'alarms': unique}
 
 
 def recorder_summary(values: Dict[str, str], message: str = '') -> Dict[str, object]:

@@ -326,7 +326,10 @@ class ConsoleNode(Node):
             self.recent = (self.recent + [entry])[-20:]
         text = (f"command {cmd.cmd} {fields['arguments']} from {origin}: "
                 f"{'accepted' if outcome.accepted else 'REFUSED'}: {outcome.message}")
-        (self.get_logger().info if outcome.accepted else self.get_logger().warning)(text)
+        if outcome.accepted:   # rclpy fixes a severity per call site: one call per level
+            self.get_logger().info(text)
+        else:
+            self.get_logger().warning(text)
 
     @staticmethod
     def _call(client, request, on_result: Callable, on_missing: Callable[[], None]) -> None:

@@ -71,7 +71,7 @@
     const b = $('estop');
     if (b.disabled) return;
     b.classList.add('pressed');
-    K.estopAt = performance.now();
+    K.estopAt = performance.now(); K.estopWall = Date.now();
     showReason(null, 'E-STOP sent…');
     const ok = send({ cmd: 'estop' }, (m) => {
       b.classList.remove('pressed');
@@ -124,6 +124,15 @@
 
   // ---- charts (uPlot) ---------------------------------------------------------------------
   const charts = {};
+  const AXIS_FONT = '600 11px DejaVu Sans';
+  function axisSize(self, values, axisIdx, cycleNum) {   // fit the longest tick label (uPlot's own recipe)
+    const axis = self.axes[axisIdx];
+    if (cycleNum > 1) return axis._size;
+    let size = axis.ticks.size + axis.gap;
+    const longest = (values || []).reduce((acc, v) => (v.length > acc.length ? v : acc), '');
+    if (longest !== '') { self.ctx.font = axis.font[0]; size += self.ctx.measureText(longest).width / devicePixelRatio; }
+    return Math.ceil(size);
+  }
   function makeChart(id, series, scales) {
     const el = document.querySelector('#' + id + ' .plot');
     const data = [[]].concat(series.map(() => []));
@@ -132,13 +141,15 @@
       legend: { show: false }, cursor: { show: false }, pxAlign: 1,
       scales: Object.assign({ x: { time: true } }, scales || {}),
       axes: [
-        { stroke: '#000', grid: { stroke: '#bbb', width: 1 }, ticks: { stroke: '#000' }, font: '600 11px DejaVu Sans', size: 22 },
-        { stroke: '#000', grid: { stroke: '#bbb', width: 1 }, ticks: { stroke: '#000' }, font: '600 11px DejaVu Sans', size: 44, scale: series[0].scale || 'y' },
+        { stroke: '#000', grid: { stroke: '#bbb', width: 1 }, ticks: { stroke: '#000' }, font: AXIS_FONT, size: 22,
+          values: (u, splits) => splits.map((t) => new Date(t * 1000).toISOString().substring(11, 19)) },
+        { stroke: '#000', grid: { stroke: '#bbb', width: 1 }, ticks: { stroke: '#000' }, font: AXIS_FONT, size: axisSize, scale: series[0].scale || 'y' },
       ],
-      series: [{}].concat(series.map((s, i) => ({ label: s.label, stroke: s.color || COLORS[i], width: 2, scale: s.scale || 'y', spanGaps: true }))),
+      series: [{}].concat(series.map((s, i) => ({ label: s.label, stroke: s.color || COLORS[i], width: 2, scale: s.scale || 'y',
+        spanGaps: true, points: { show: false } }))),
     };
     if (series.some((s) => s.scale === 'y2')) {
-      opts.axes.push({ side: 1, stroke: COLORS[1], grid: { show: false }, font: '600 11px DejaVu Sans', size: 44, scale: 'y2' });
+      opts.axes.push({ side: 1, stroke: COLORS[1], grid: { show: false }, ticks: { stroke: COLORS[1] }, font: AXIS_FONT, size: axisSize, scale: 'y2' });
     }
     const u = new uPlot(opts, data, el);
     charts[id] = { u, data, el, dirty: false };
@@ -218,7 +229,8 @@
     ['c-length', 'c-speed', 'c-current', 'c-voltage', 'c-power'].forEach((id) =>
       $(id).classList.toggle('stale', wAge === null || wAge === undefined || wAge > STALE_S));
     ['c-pitch', 'c-air'].forEach((id) => $(id).classList.toggle('stale', gAge === null || gAge === undefined || gAge > STALE_S));
-    setText('v-ages', Object.keys(ages).map((k) => k.split('/').pop() + ' ' + (ages[k] === null ? '—' : fmt(ages[k], 1) + ' s')).join(' · '));
+    const AGE_LABEL = { '/winch/state': 'winch', '/glider/state': 'glider', '/controller/status': 'controller' };
+    setText('v-ages', Object.keys(ages).map((k) => (AGE_LABEL[k] || k) + ' ' + (ages[k] === null ? '—' : fmt(ages[k], 1) + ' s')).join(' · '));
     redraw();
     renderController(c);
     renderHealth(f.health);
@@ -229,11 +241,12 @@
   function renderController(c) {
     document.querySelectorAll('.mode').forEach((b) => b.classList.toggle('current', !!c && Number(b.dataset.mode) === c.mode));
     setText('mode-name', c ? c.mode_name : 'no controller');
+    $('mode-now').classList.toggle('fault', !!c && c.mode_name === 'FAULT');
     setText('phase', c ? c.phase : '');
     setText('mode-time', c && c.time_in_mode_s !== null ? fmt(c.time_in_mode_s, 1) + ' s' : '');
     setText('v-cycle_count', c ? String(c.cycle_count) : '—');
     const body = document.querySelector('#cycles tbody');
-    const rows = c ? c.cycles.slice(-6).reverse() : [];
+    const rows = c ? c.cycles.slice(-5).reverse() : [];
     const html = rows.map((y) => '<tr><td>' + y.index + '</td><td>' + fmt(y.duration_s, 1) + '</td><td>' +
       fmt(y.mech_energy_j / 1000, 2) + '</td><td>' + fmt(y.elec_energy_j / 1000, 2) + '</td><td>' + fmt(y.mean_mech_power_w, 0) +
       '</td><td>' + fmt(y.mean_elec_power_w, 0) + '</td><td>' + fmt(y.efficiency * 100, 0) + '</td></tr>').join('') ||
@@ -244,7 +257,7 @@
   const esc = (s) => String(s === null || s === undefined ? '' : s).replace(/[&<>"']/g, (ch) => ({ '&': '&amp;', '<': '&lt;', '>': '&gt;', '"': '&quot;', "'": '&#39;' }[ch]));
   function renderHealth(h) {
     if (!h) return;
-    const html = h.components.map((e) => '<tr class="' + (e.up ? 'up' : 'down') + '" data-key="' + e.key + '"><td><span class="lvl ' + e.level + '">' +
+    const html = '<colgroup><col class="l"><col class="n"><col><col class="a"></colgroup>' + h.components.map((e) => '<tr class="' + (e.up ? 'up' : 'down') + '" data-key="' + e.key + '"><td><span class="lvl ' + e.level + '">' +
       (e.up ? e.level.toUpperCase() : 'DOWN') + '</span></td><td>' + esc(e.label) + '</td><td class="msg" title="' + esc(e.message) + '">' +
       esc(e.message) + '</td><td>' + (e.data_age_s !== null ? fmt(e.data_age_s, 1) + ' s' : '') + '</td></tr>').join('');
     const t = $('health');
@@ -282,7 +295,21 @@
     if (p.step && p.min !== null) { const k = (v - p.min) / p.step; if (Math.abs(k - Math.round(k)) > 1e-6) return [null, p.name + ' = ' + text + unit + ' is not on the step: allowed ' + p.allowed]; }
     return [v, null];
   }
-  function hint(p, v) { return p.unit === 'rad' && v !== null && v !== undefined ? ' ≈ ' + (v * DEG).toFixed(1) + '°' : ''; }
+  // Pitches are radians on the wire and degrees for the operator (the thesis quotes 20°, 1°, -3°).
+  function view(p) {
+    if (p.unit !== 'rad') return p;
+    const lo = p.min === null ? null : p.min * DEG, hi = p.max === null ? null : p.max * DEG;
+    return Object.assign({}, p, { unit: '°', min: lo, max: hi, step: p.step ? p.step * DEG : 0, scale: DEG,
+      allowed: '[' + (lo === null ? '-inf' : lo.toFixed(1)) + ', ' + (hi === null ? 'inf' : hi.toFixed(1)) + ']°' });
+  }
+  function fromView(p, v) {   // back to the node's unit, snapped onto a bound that rounding moved past
+    if (p.unit !== 'rad') return v;
+    let r = v / DEG;
+    if (p.min !== null && r < p.min && p.min - r < 1e-9) r = p.min;
+    if (p.max !== null && r > p.max && r - p.max < 1e-9) r = p.max;
+    return r;
+  }
+  const shown = (p, v) => (v === null || v === undefined) ? '' : String(+(p.unit === 'rad' ? v * DEG : v).toFixed(p.unit === 'rad' ? 2 : 4));
   function renderParams(list) {
     const names = list.map((p) => p.name).join(',');
     list.forEach((p) => { params[p.name] = p; });
@@ -293,8 +320,9 @@
       list.forEach((p) => {
         const tr = document.createElement('tr');
         tr.dataset.name = p.name;
-        tr.innerHTML = '<td title="' + esc(p.description) + '">' + esc(p.label) + '</td><td><input type="text" inputmode="decimal" name="' + esc(p.name) +
-          '" autocomplete="off"></td><td>' + esc(p.unit) + '<span class="deg"></span></td><td class="range">' + esc(p.allowed) +
+        const pv = view(p);
+        tr.innerHTML = '<td title="' + esc(p.name + ': ' + p.description) + '">' + esc(p.label) + '</td><td><input type="text" inputmode="decimal" name="' + esc(p.name) +
+          '" autocomplete="off"></td><td>' + esc(pv.unit) + '</td><td class="range">' + esc(pv.allowed) +
           '</td><td><button type="button" class="cmd small set">Set</button></td>';
         const msg = document.createElement('tr');
         msg.className = 'msg'; msg.hidden = true; msg.dataset.for = p.name;
@@ -311,8 +339,7 @@
       const tr = body.querySelector('tr[data-name="' + CSS.escape(p.name) + '"]');
       if (!tr) return;
       const input = tr.querySelector('input');
-      if (!input.classList.contains('dirty') && document.activeElement !== input) input.value = p.value === null ? '' : String(+p.value.toFixed(6));
-      tr.querySelector('.deg').textContent = hint(p, p.value);
+      if (!input.classList.contains('dirty') && document.activeElement !== input) input.value = shown(p, p.value);
     });
   }
   function paramMessage(name, ok, text) {
@@ -323,8 +350,9 @@
   function submitParam(name) {
     const p = params[name];
     const input = document.querySelector('#setpoints input[name="' + CSS.escape(name) + '"]');
-    const [v, reason] = checkValue(p, input.value);
+    const [shownV, reason] = checkValue(view(p), input.value);
     if (reason) { input.classList.add('invalid'); paramMessage(name, false, 'refused: ' + reason); return; }
+    const v = fromView(p, shownV);
     send({ cmd: 'set_param', name: name, value: v }, (m) => {
       if (m.accepted) { input.classList.remove('dirty', 'invalid'); p.value = v; paramMessage(name, true, 'set: ' + m.message); }
       else { input.classList.add('invalid'); paramMessage(name, false, 'refused by the node: ' + m.message); }

@@ -1,0 +1,24 @@
+"""Headless Chromium for the console tests (Debian's /usr/bin/chromium driven by Playwright)."""
+import os
+
+CHROMIUM = '/usr/bin/chromium'
+ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+        '--disable-background-networking', '--disable-component-update', '--disable-sync']
+VIEWPORT = {'width': 1366, 'height': 768}
+IMG_DIR = os.path.join(os.path.dirname(__file__), '..', '..', 'docs', 'img')
+
+
+def launch(playwright):
+    return playwright.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+
+
+def new_page(b):
+    # The console's CSP forbids eval; Playwright's wait_for_function evaluates strings, so tests bypass it.
+    return b.new_context(viewport=VIEWPORT, bypass_csp=True).new_page()
+
+
+def screenshot(page, name: str) -> str:
+    os.makedirs(IMG_DIR, exist_ok=True)
+    path = os.path.abspath(os.path.join(IMG_DIR, f'console-{name}.png'))
+    page.screenshot(path=path)
+    return path

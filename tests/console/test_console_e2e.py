@@ -1,0 +1,267 @@
+"""End to end: the console page in headless Chromium against the simulated graph.
+
+Real processes: sim, winch_driver (or, while that executable is still the minimal node, the TEST
+STAND-IN in standin_driver.py), estimator, controller, mavlink_bridge, and two consoles (loopback;
+0.0.0.0 with a token). The page must load, show live values, change a set-point on the controller,
+refuse an invalid one with the reason, and on E-STOP the simulator must see neutral pulses within
+200 ms; a request without the token to the network-bound console is refused.
+"""
+import json
+import os
+import socket
+import sys
+import time
+import urllib.error
+import urllib.request
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.srv import GetParameters
+
+from kite_interfaces.msg import HwServo, OperatorCommand, SimTruth, WinchState
+
+from helpers.procs import Proc, start_node, wait_for
+from helpers.ros import Watcher
+
+playwright_api = pytest.importorskip('playwright.sync_api')
+sys.path.insert(0, os.path.dirname(__file__))
+import browser  # noqa: E402
+
+pytestmark = pytest.mark.integration
+NEUTRAL = 1500.0
+TOKEN = 'e2e-token-7f3a'
+
+
+def free_port(kind=socket.SOCK_STREAM) -> int:
+    with socket.socket(socket.AF_INET, kind) as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+def neutral(main_us, storage_us, engaged=True) -> bool:
+    return (not engaged) or (abs(main_us - NEUTRAL) < 1.0 and abs(storage_us - NEUTRAL) < 1.0)
+
+
+class Graph:
+    def __init__(self):
+        self.procs = []
+        self.watcher = Watcher('console_e2e_watcher')
+        self.servo = []     # (wall time, main, storage, engaged)
+        self.truth = []
+        n = self.watcher.node
+        n.create_subscription(HwServo, '/hw/servo', lambda m: self.servo.append(
+            (time.time(), m.main_pulse_us, m.storage_pulse_us, m.engaged)), 50)
+        n.create_subscription(SimTruth, '/sim/truth', lambda m: self.truth.append(
+            (time.time(), m.main_pulse_us, m.storage_pulse_us, m.pulses_engaged)), 50)
+        self.diag_names = set()
+        n.create_subscription(DiagnosticArray, '/diagnostics', lambda m: self.diag_names.update(
+            st.name for st in m.status), 50)
+        self.watcher.subscribe(OperatorCommand, '/console/commands')
+        self.watcher.subscribe(WinchState, '/winch/state', keep=50)
+        self.driver_kind = 'real'
+
+    def start(self, *args, **kw):
+        p = start_node(*args, **kw)
+        self.procs.append(p)
+        return p
+
+    def has_service(self, name):
+        return name in [s for s, _ in self.watcher.node.get_service_names_and_types()]
+
+    def param(self, node, name):
+        r = self.watcher.call(GetParameters, f'/{node}/get_parameters', GetParameters.Request(names=[name]), 10)
+        return r.values[0].double_value
+
+    def use_standin_driver(self, why: str) -> None:
+        print(f'console e2e: TEST STAND-IN driver replaces the real one: {why}')
+        self.driver.stop()
+        self.procs.remove(self.driver)
+        here = os.path.dirname(os.path.abspath(__file__))
+        self.driver = Proc([sys.executable, os.path.join(here, 'standin_driver.py')], name='standin_driver')
+        self.procs.append(self.driver)
+        self.driver_kind = f'TEST STAND-IN ({why})'
+        assert self.watcher.wait_for(lambda: 'winch_driver' in [
+            n for n, _ in self.watcher.node.get_node_names_and_namespaces()], 15), self.driver.output()
+        assert self.watcher.wait_for(lambda: self.has_service('/winch_driver/estop'), 15), self.driver.output()
+
+    def driving(self) -> bool:
+        return bool(self.servo) and not neutral(*self.servo[-1][1:]) and time.time() - self.servo[-1][0] < 0.5
+
+    def stop(self):
+        for p in reversed(self.procs):
+            p.stop(8)
+        self.watcher.close()
+
+
+@pytest.fixture(scope='module')
+def graph():
+    g = Graph()
+    mav = free_port(socket.SOCK_DGRAM)
+    g.port, g.net_port = free_port(), free_port()
+    try:
+        g.start('kite_sim', 'sim', '-p', f'mavlink_url:=udpout:127.0.0.1:{mav}')
+        # Launch draws the Sabertooth's peak current; trip limits at the top of their ranges keep the
+        # drive running long enough to be stopped by the E-STOP rather than by its own trip.
+        g.driver = g.start('kite_winch_driver', 'winch_driver', '-p', 'main_peak_current_a:=50.0',
+                           '-p', 'main_peak_hold_s:=1.0', '-p', 'main_i2t_limit_a2s:=100000.0')
+        g.start('kite_control', 'estimator')
+        g.start('kite_control', 'controller', '-p', 'start_mode:=auto')
+        g.start('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{mav}')
+        g.console = g.start('kite_control', 'console', '-p', f'port:={g.port}')
+        g.net_console = g.start('kite_control', 'console', '-r', '__node:=console_net', '-p', 'bind_address:=0.0.0.0',
+                                '-p', f'port:={g.net_port}', '-p', f'token:={TOKEN}')
+        # The real driver when it is complete enough: it offers /winch_driver/estop and reports on
+        # /diagnostics (every node's contract). Otherwise the stand-in. KITE_CONSOLE_E2E_DRIVER=real
+        # or =standin forces one.
+        choice = os.environ.get('KITE_CONSOLE_E2E_DRIVER', 'auto')
+        if choice == 'standin':
+            g.use_standin_driver('KITE_CONSOLE_E2E_DRIVER=standin')
+        elif not g.watcher.wait_for(lambda: g.has_service('/winch_driver/estop'), 15):
+            assert choice != 'real', 'the real winch_driver offers no /winch_driver/estop'
+            g.use_standin_driver('the winch_driver executable offers no /winch_driver/estop')
+        elif not g.watcher.wait_for(lambda: g.diag_names & {'winch_driver', '/winch_driver'}, 5):
+            assert choice != 'real', 'the real winch_driver publishes no /diagnostics'
+            g.use_standin_driver('the winch_driver executable publishes no /diagnostics yet')
+        assert g.watcher.wait_for(lambda: g.has_service('/controller/set_mode'), 15), 'controller has no set_mode'
+        yield g
+    finally:
+        g.stop()
+
+
+@pytest.fixture(scope='module')
+def page(graph):
+    with playwright_api.sync_playwright() as p:
+        b = browser.launch(p)
+        pg = browser.new_page(b)
+        errors = []
+        pg.on('pageerror', lambda e: errors.append(str(e)))
+        assert wait_for(lambda: _status(f'http://127.0.0.1:{graph.port}/') == 200, 20), graph.console.output()
+        pg.goto(f'http://127.0.0.1:{graph.port}/')
+        pg.errors = errors
+        yield pg
+        b.close()
+
+
+def _status(url, headers=None):
+    try:
+        with urllib.request.urlopen(urllib.request.Request(url, headers=headers or {}), timeout=5) as r:
+            return r.status
+    except urllib.error.HTTPError as e:
+        return e.code
+    except OSError:
+        return None
+
+
+def text(page, sel):
+    return page.locator(sel).inner_text()
+
+
+def test_page_loads_and_live_values_change(graph, page):
+    page.wait_for_function('window.kiteConsole && kiteConsole.connected && kiteConsole.frames > 5', timeout=60000)
+    page.wait_for_function("document.getElementById('v-cable_length_m').textContent !== '—'", timeout=60000)
+    first = page.evaluate('kiteConsole.lastFrame.winch_seq')
+    page.wait_for_function(f'kiteConsole.lastFrame.winch_seq > {first} + 10', timeout=10000)
+    # the shown length follows /winch/state
+    shown = float(text(page, '#v-cable_length_m'))
+    latest = graph.watcher.last('/winch/state').cable_length_m
+    assert abs(shown - latest) < 2.0, (shown, latest)
+    # the plots hold the samples (uPlot canvases drawn), the health panel lists the nodes
+    assert page.locator('#c-length canvas').count() >= 1
+    page.wait_for_function("document.querySelector('#health tr[data-key=estimator] .lvl').textContent === 'OK'",
+                           timeout=10000)
+    page.wait_for_function("document.querySelectorAll('#setpoints input').length >= 5", timeout=15000)
+    page.wait_for_function("kiteConsole.lastFrame.controller !== null", timeout=10000)
+    mode = page.evaluate('kiteConsole.lastFrame.controller.mode_name')
+    page.wait_for_function(f"document.getElementById('mode-name').textContent === '{mode}'", timeout=5000)
+    assert page.errors == []
+    browser.screenshot(page, 'live')
+
+
+def test_setpoint_change_reaches_the_controller(graph, page):
+    before = graph.param('controller', 'deploy_current_a')
+    target = 17.5 if abs(before - 17.5) > 0.1 else 18.5
+    box = page.locator('#setpoints input[name=deploy_current_a]')
+    box.fill(str(target))
+    page.locator('#setpoints tr[data-name=deploy_current_a] .set').click()
+    page.wait_for_function("document.querySelector('#setpoints tr.msg[data-for=deploy_current_a]').textContent"
+                           ".startsWith('set:')", timeout=10000)
+    assert graph.watcher.wait_for(lambda: abs(graph.param('controller', 'deploy_current_a') - target) < 1e-9, 10)
+    rec = graph.watcher.wait_for_message('/console/commands', 5, lambda m: m.command == 'set_param' and m.accepted)
+    assert rec is not None and json.loads(rec.arguments) == {'name': 'deploy_current_a', 'value': target}
+    assert rec.origin.startswith('console 127.0.0.1:')
+
+
+def test_invalid_setpoint_refused_in_page_with_reason(graph, page):
+    before = graph.param('controller', 'deploy_current_a')
+    n_cmds = graph.watcher.count('/console/commands')
+    page.locator('#setpoints input[name=deploy_current_a]').fill('99')
+    page.locator('#setpoints tr[data-name=deploy_current_a] .set').click()
+    msg = page.locator('#setpoints tr.msg[data-for=deploy_current_a]')
+    assert 'out of range' in msg.inner_text() and '[0, 40] A' in msg.inner_text()
+    assert 'invalid' in page.locator('#setpoints input[name=deploy_current_a]').get_attribute('class')
+    browser.screenshot(page, 'setpoint-refused')
+    # ... and again by the console node when a page skips its own check
+    res = page.evaluate("""() => new Promise((ok) => {
+        const ws = new WebSocket('ws://' + location.host + '/ws');
+        ws.onmessage = (e) => { const m = JSON.parse(e.data);
+          const bad = {cmd: 'set_param', name: 'deploy_current_a', value: 99, id: 1};
+          if (m.type === 'hello') ws.send(JSON.stringify(bad));
+          if (m.type === 'result') { ws.close(); ok(m); } };
+      })""")
+    assert res['accepted'] is False and 'out of range' in res['message']
+    # ... and by the controller for what only it knows (cable_min_m must stay below cable_max_m)
+    cmax = graph.param('controller', 'cable_max_m')
+    page.locator('#setpoints input[name=cable_min_m]').fill(f'{cmax + 10:g}')
+    page.locator('#setpoints tr[data-name=cable_min_m] .set').click()
+    page.wait_for_function("document.querySelector('#setpoints tr.msg[data-for=cable_min_m]').textContent"
+                           ".startsWith('refused by the node')", timeout=10000)
+    assert graph.param('controller', 'deploy_current_a') == before
+    assert graph.param('controller', 'cable_min_m') < cmax
+    assert graph.watcher.wait_for(lambda: graph.watcher.count('/console/commands') >= n_cmds + 2, 5)
+
+
+def test_estop_makes_the_simulator_see_neutral_pulses_within_200ms(graph, page):
+    # Something must be driving first, or the test could not fail: the controller's start_mode auto
+    # launches the glider from the ground (main -24 V ramp, storage -12 V) and the driver follows.
+    assert graph.watcher.wait_for(graph.driving, 30), (
+        f'the graph never drove the winch ({graph.driver_kind} driver): ' + text(page, '#reason') + ' / '
+        + text(page, '#alarms'))
+    page.keyboard.press('Space')
+    page.wait_for_function('kiteConsole.estopWall !== undefined', timeout=5000)
+    pressed = page.evaluate('kiteConsole.estopWall') / 1000.0
+    before = [s for s in graph.servo if s[0] < pressed]
+    assert before and not neutral(*before[-1][1:]), 'the drive went neutral on its own before the press'
+
+    def first_neutral(samples):
+        after = [s for s in samples if s[0] >= pressed]
+        return next((s[0] for s in after if neutral(*s[1:])), None)
+    assert graph.watcher.wait_for(lambda: first_neutral(graph.servo) and first_neutral(graph.truth), 5)
+    servo_ms = (first_neutral(graph.servo) - pressed) * 1000
+    truth_ms = (first_neutral(graph.truth) - pressed) * 1000
+    print(f'e-stop -> neutral /hw/servo {servo_ms:.0f} ms, /sim/truth {truth_ms:.0f} ms ({graph.driver_kind} driver)')
+    assert servo_ms < 200 and truth_ms < 200, (servo_ms, truth_ms)
+    # stays neutral
+    time.sleep(0.5)   # let more frames arrive; the check below is on their content, not on timing
+    assert all(neutral(*s[1:]) for s in graph.servo if s[0] > pressed + 0.2)
+    rec = graph.watcher.wait_for_message('/console/commands', 5, lambda m: m.command == 'estop')
+    assert rec is not None and rec.target == 'winch_driver+controller'
+    page.wait_for_function("document.getElementById('reason').textContent.startsWith('E-STOP:')", timeout=5000)
+    page.wait_for_function("document.querySelector('.mode.current') && "
+                           "document.querySelector('.mode.current').dataset.mode === '0'", timeout=5000)
+    browser.screenshot(page, 'estop')
+
+
+def test_network_console_refuses_requests_without_the_token(graph):
+    base = f'http://127.0.0.1:{graph.net_port}'
+    assert wait_for(lambda: _status(base + '/?token=' + TOKEN) == 200, 20), graph.net_console.output()
+    assert _status(base + '/') == 401
+    assert _status(base + '/console.js') == 401
+    assert _status(base + '/?token=wrong') == 403
+    with playwright_api.sync_playwright() as p:
+        b = browser.launch(p)
+        pg = browser.new_page(b)
+        resp = pg.goto(base + '/')
+        assert resp.status == 401
+        pg.goto(base + '/?token=' + TOKEN)          # with the token: page, assets (cookie) and WebSocket
+        pg.wait_for_function('window.kiteConsole && kiteConsole.connected && kiteConsole.frames > 2', timeout=15000)
+        b.close()
