@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import math
-import os
 import socket
 import threading
 import time
@@ -27,6 +26,7 @@ class FakeAutopilot:
         self.received = defaultdict(list)  # type -> [(monotonic, msg)]
         self.sent_attitude = {}  # time_boot_ms -> (monotonic send time, roll, pitch, yaw)
         self.last_heartbeat_sent = None
+        self.heartbeats_sent = 0
         self.k = 0
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -67,6 +67,7 @@ class FakeAutopilot:
                 self.send(self.mav.heartbeat_encode(mavlink.MAV_TYPE_FIXED_WING, mavlink.MAV_AUTOPILOT_GENERIC,
                                                     0, 0, mavlink.MAV_STATE_ACTIVE))
                 self.last_heartbeat_sent = now
+                self.heartbeats_sent += 1
                 next_hb = now + 1.0
             if self.telemetry_on and now >= next_tel:
                 self.telemetry()
@@ -107,5 +108,3 @@ def free_udp_port() -> int:
     s.close()
     return port
 
-
-__all__ = ['FakeAutopilot', 'free_udp_port', 'os']

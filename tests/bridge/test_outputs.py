@@ -43,6 +43,19 @@ def test_setpoint_stream_rate_and_stop_when_controller_goes_quiet():
     assert s.due(4.0) is None and not s.active(4.0)
 
 
+def test_a_changed_setpoint_goes_out_at_once_but_not_faster_than_a_servo_frame():
+    s = SetpointStreamer(rate_hz=10.0, min_interval_s=0.02)
+    s.update(0.1, 0.0)
+    assert s.due(0.0) == 0.1
+    assert s.due(0.05) is None  # same value: waits for its 100 ms slot
+    s.update(0.2, 0.05)
+    assert s.due(0.05) == 0.2  # changed: at once
+    s.update(0.3, 0.055)
+    assert s.due(0.06) is None and s.due(0.07) == 0.3  # but 20 ms after the previous frame
+    sends = [t for t in (k * 0.001 for k in range(70, 400)) if s.due(t) is not None]
+    assert len(sends) == 3  # back to the 10 Hz stream
+
+
 def test_setpoint_refuses_nonsense():
     s = SetpointStreamer()
     assert 'refused' in s.update(float('nan'), 0.0)

@@ -31,8 +31,10 @@ def attitude_target(pitch_rad: float, yaw_rad: float, time_boot_ms: int, target_
 
 
 class SetpointStreamer:
-    def __init__(self, rate_hz: float = 10.0, stale_after_s: float = 1.0):
+    def __init__(self, rate_hz: float = 10.0, stale_after_s: float = 1.0, min_interval_s: float = 0.02):
         self.period_s = 1.0 / rate_hz
+        self.min_interval_s = min_interval_s  # one RC servo frame: the autopilot cannot act faster
+        self._last_sent_s = -math.inf
         self.stale_after_s = stale_after_s
         self.pitch_rad: Optional[float] = None
         self._received_s: Optional[float] = None
@@ -49,9 +51,12 @@ class SetpointStreamer:
                                  f'+-{PITCH_LIMIT_RAD:.3f} rad')
             return self.last_refusal
         fresh = self._received_s is None or not self.active(now_s)
+        changed = pitch_rad != self.pitch_rad
         self.pitch_rad, self._received_s = pitch_rad, now_s
         if fresh:
             self._next_send_s = now_s  # a restarted stream goes out at once
+        elif changed:  # a new value need not wait for its slot, but at most one frame per min_interval_s
+            self._next_send_s = min(self._next_send_s, self._last_sent_s + self.min_interval_s)
         return None
 
     def active(self, now_s: float) -> bool:
@@ -63,5 +68,6 @@ class SetpointStreamer:
             return None
         # keep the schedule, but never burst to catch up after a stall
         self._next_send_s = max(self._next_send_s + self.period_s, now_s)
+        self._last_sent_s = now_s
         self.sent += 1
         return self.pitch_rad
