@@ -25,8 +25,12 @@ def test_quaternion_norm_stays_unit_over_10_minutes():
     assert not plant.events & 4                          # and it did not crash
 
 
-def test_tethered_glider_settles_in_steady_22mps_at_constant_pitch():
-    sc = load_scenario('baseline', ['sim.start=airborne', 'wind.speed_mps=22', 'glider.pitch_setpoint_deg=8'])
+@pytest.mark.parametrize('overrides', [
+    ['glider.pitch_setpoint_deg=8'],                                     # default model (with cable drag)
+    ['glider.pitch_setpoint_deg=5', 'tether.drag_coefficient=0'],        # the thesis's eq 3.29 (no cable drag)
+])
+def test_tethered_glider_settles_in_steady_22mps_at_constant_pitch(overrides):
+    sc = load_scenario('baseline', ['sim.start=airborne', 'wind.speed_mps=22'] + overrides)
     plant = Plant(sc)
     plant.lock_winch()   # a fixed tether
     tension, elevation = [], []
@@ -39,7 +43,7 @@ def test_tethered_glider_settles_in_steady_22mps_at_constant_pitch():
     assert min(tension) > 10.0 and plant.events == 0
     assert (max(tension) - min(tension)) / max(tension) < 0.01
     assert (max(elevation) - min(elevation)) / max(elevation) < 0.01
-    assert math.degrees(plant.truth().pitch_rad) == pytest.approx(8.0, abs=0.2)
+    assert plant.truth().pitch_rad == pytest.approx(math.radians(sc.get('glider.pitch_setpoint_deg')), abs=0.004)
 
 
 def test_without_aerodynamics_the_released_glider_falls_at_g():

@@ -1,7 +1,7 @@
 # Thesis Table 6.4 row (Figure 6.2 series): wind 22 m/s, gear 3.43, retrieve 5 A, deploy 20 A,
 # retrieve pitch 1 deg. The thesis reports 111 W mechanical, 70 W electrical (63% efficiency).
-# As in the thesis's Chapter 6 model the storage drum is left out; cable limits are not given
-# there and are our choice.
+# As in the thesis's Chapter 6 model the storage drum and the cable's drag are left out (eq 3.29);
+# the cable-length limits are not given there and are our choice.
 description: thesis Table 6.4 - 22 m/s, gear 3.43, retrieve 5 A, deploy 20 A, retrieve pitch 1 deg
 duration_s: 300
 sim:
@@ -13,6 +13,8 @@ wind:
 winch:
   gear_ratio: 3.43
   storage_drum: false
+tether:
+  drag_coefficient: 0
 glider:
   preset: aerosonde
   airborne_length_m: 100

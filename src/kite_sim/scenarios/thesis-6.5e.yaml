@@ -1,7 +1,7 @@
 # Thesis Table 6.4 row (Figure 6.5e series): wind 25 m/s, gear 2, retrieve 5 A, deploy 25 A,
 # retrieve pitch -5 deg. The thesis reports 184 W mechanical, 121 W electrical (65% efficiency).
-# As in the thesis's Chapter 6 model the storage drum is left out; cable limits are not given
-# there and are our choice.
+# As in the thesis's Chapter 6 model the storage drum and the cable's drag are left out (eq 3.29);
+# the cable-length limits are not given there and are our choice.
 description: thesis Table 6.4 - 25 m/s, gear 2, retrieve 5 A, deploy 25 A, retrieve pitch -5 deg
 duration_s: 300
 sim:
@@ -13,6 +13,8 @@ wind:
 winch:
   gear_ratio: 2
   storage_drum: false
+tether:
+  drag_coefficient: 0
 glider:
   preset: aerosonde
   airborne_length_m: 100
