@@ -5,6 +5,7 @@ import time
 
 import pytest
 from autopilot import FakeAutopilot, free_udp_port
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from sensor_msgs.msg import Imu, NavSatFix
 
 from kite_common.qos import LATCHED, STREAM
@@ -30,6 +31,7 @@ def rig():
     for t, topic in ((Imu, '/glider/imu'), (NavSatFix, '/glider/fix'), (GliderState, '/glider/state')):
         w.subscribe(t, topic, STREAM)
     w.subscribe(LinkStatus, '/glider/link', LATCHED)
+    w.subscribe(DiagnosticArray, '/diagnostics')
     ap = None
     try:
         assert w.wait_for_node('mavlink_bridge', 30), node.output()
@@ -191,3 +193,32 @@ def test_link_loss_is_reported_within_the_timeout(rig):
     t_back = time.monotonic()
     assert w.wait_for(lambda: w.last('/glider/link').connected, 10)
     print(f'link back {time.monotonic() - t_back:.3f} s after heartbeats resumed')
+
+
+def test_diagnostics_carry_the_link_and_the_counters(rig):
+    node, w, ap = rig
+
+    def ours(m):
+        return any(s.name.endswith('mavlink_bridge') and s.level == DiagnosticStatus.OK for s in m.status)
+    d = w.wait_for_message('/diagnostics', 10, ours)
+    assert d is not None
+    values = {kv.key: kv.value for s in d.status if s.name.endswith('mavlink_bridge') for kv in s.values}
+    for key in ('connected', 'bad_crc', 'bad_frames', 'unknown_ids', 'messages_received', 'setpoints_sent'):
+        assert key in values
+    assert values['connected'] == 'True' and int(values['messages_received']) > 0
+
+
+def test_bad_parameters_are_refused_with_a_reason_and_the_node_runs(rig):
+    _, w, _ = rig
+    bad = start_node('kite_control', 'mavlink_bridge', '-r', '__node:=bad_bridge', '-p', 'fcu_url:=udpin:nowhere',
+                     '-p', 'setpoint_rate_hz:=1.0')
+    try:
+        def reported(m):
+            return any(s.name.endswith('bad_bridge') and s.level == DiagnosticStatus.ERROR
+                       and 'HOST:PORT' in s.message for s in m.status)
+        assert w.wait_for_message('/diagnostics', 30, reported) is not None, bad.output()
+        out = bad.output()
+        assert "'setpoint_rate_hz'" in out and 'udpin:nowhere' in out
+        assert bad.alive()
+    finally:
+        assert bad.stop() == 0

@@ -147,3 +147,11 @@ def test_udp_link_state_and_flood():
     finally:
         b.stop()
         tx.close()
+
+
+def test_a_bad_url_never_opens_and_says_why():
+    b = Bridge(BridgeSettings(fcu_url='udpin:localhost'))
+    assert not b.conn.ensure_open()
+    assert 'HOST:PORT' in b.conn.error and 'HOST:PORT' in b.status()['connection_error']
+    b.step(0.0)  # the loop runs without a connection
+    assert b.release(9, 1900, 0.1, 0).message.startswith('refused: no connection')

@@ -102,14 +102,19 @@ class Connection:
 
     def __init__(self, url: str, baud: int = 57600, source_system: int = 255, source_component: int = 190,
                  reconnect_interval_s: float = 1.0, clock: Callable[[], float] = time.monotonic):
-        self.kind, self.target, self.baud = parse_url(url, baud)
         self.url = url
+        try:
+            self.kind, self.target, self.baud = parse_url(url, baud)
+            self.config_error = ''
+        except ValueError as exc:  # never opens; the node stays up and reports why
+            self.kind, self.target, self.baud = 'invalid', url, baud
+            self.config_error = str(exc)
         self.reconnect_interval_s = reconnect_interval_s
         self._clock = clock
         self._port = None          # mavutil object (net) or SerialPort
         self._next_attempt = 0.0
         self._lock = threading.Lock()
-        self.error = ''
+        self.error = self.config_error
         self.opens = 0
         self.losses = 0
         self.datagram = self.kind == 'net' and self.target.startswith('udp')
@@ -123,6 +128,8 @@ class Connection:
     def ensure_open(self) -> bool:
         if self._port is not None:
             return True
+        if self.config_error:
+            return False
         now = self._clock()
         if now < self._next_attempt:
             return False

@@ -71,13 +71,9 @@ class BridgeNode(Node):
             heartbeat_timeout_s=p['heartbeat_timeout_s'], setpoint_rate_hz=p['setpoint_rate_hz'],
             setpoint_stale_s=p['setpoint_stale_s'], winch_status_rate_hz=p['winch_status_rate_hz'],
             max_publish_rate_hz=p['max_publish_rate_hz'], reconnect_interval_s=p['reconnect_interval_s'])
-        try:
-            self.bridge = Bridge(settings, self._publish, self._report_error)
-        except ValueError as exc:
-            # a bad fcu_url: say so and run on the default so the graph still sees this node
-            self.get_logger().error(f'{exc}; using the default fcu_url {PARAMS[0].default}')
-            settings.fcu_url = PARAMS[0].default
-            self.bridge = Bridge(settings, self._publish, self._report_error)
+        self.bridge = Bridge(settings, self._publish, self._report_error)
+        if self.bridge.conn.config_error:  # the node stays up, without a link, and says why
+            self.get_logger().error(f'no MAVLink connection: {self.bridge.conn.config_error}')
         self.create_subscription(PitchSetpoint, '/glider/pitch_setpoint', self._on_pitch, STREAM)
         self.create_subscription(WinchState, '/winch/state', self._on_winch, STREAM)
         self.create_service(ReleaseCable, '/mavlink_bridge/release_cable', self._on_release,
