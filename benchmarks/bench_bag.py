@@ -1,0 +1,392 @@
+"""Benchmarks of recording and replay -> docs/benchmarks/bag.json (numbers for docs/perf/bag.md).
+
+1. replay throughput: `kite replay --rate 0` of a 20,000-message bag of /winch/sensors, messages/s,
+   with one subscriber counting what arrives;
+2. recorder CPU: the recorder process's CPU time while a publisher sends WinchSensors at 500, 1000
+   and 2000 messages/s, as % of one core per 1,000 messages/s; drops counted by sequence;
+3. the acceptance run: `kite up --profile sim --headless --record DIR --mode auto` for --duration
+   (default 600 s): sequence numbers and counters against what the bag holds (no drops), the bag
+   read by rosbags with its own definitions, summary and CRCs verified by the mcap library;
+4. replay drives the estimator: that bag's /winch/sensors replayed at R = 10 into a fresh estimator
+   node, its /winch/state recorded, and compared with the recorded /winch/state stamp by stamp.
+
+Run from the repository root with env.sh sourced: python benchmarks/bench_bag.py [--duration S].
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+OUT_JSON = os.path.join(ROOT, 'docs', 'benchmarks', 'bag.json')
+os.environ.setdefault('ROS_DOMAIN_ID', str(100 + os.getpid() % 100))
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+os.environ.setdefault('PYTHONUNBUFFERED', '1')
+KITE = shutil.which('kite') or 'kite'
+SENSORS = 'kite_interfaces/msg/WinchSensors'
+
+
+def exe(pkg, name):
+    from ament_index_python.packages import get_package_prefix
+    return os.path.join(get_package_prefix(pkg), 'lib', pkg, name)
+
+
+def cpu_s(pid: int) -> float:
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def wait(pred, timeout_s, poll=0.05):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if pred():
+            return True
+        time.sleep(poll)
+    return pred()
+
+
+def decode_all(path):
+    """(bag, typestore) with the bag's own definitions (rosbags, no rclpy)."""
+    from rosbags.typesys import Stores, get_typestore
+    from rosbags.typesys.msg import get_types_from_msg
+
+    from kite_control.bag.mcap_reader import open_bag
+    bag = open_bag(path)
+    store = get_typestore(Stores.EMPTY)
+    for f in bag.files:
+        for n, text in f.schemas().items():
+            store.register(get_types_from_msg(text, n))
+    return bag, store
+
+
+# --- 1. replay throughput --------------------------------------------------------------------
+def bench_replay(tmp: str, n: int = 20000) -> dict:
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.serialization import serialize_message
+
+    from kite_control.bag.mcap_writer import BagWriter, qos_profile_dict, qos_yaml
+    from kite_control.bag.storage import TopicInfo
+    from kite_interfaces.msg import WinchSensors
+    folder = os.path.join(tmp, 'replay_src')
+    w = BagWriter(folder)
+    w.create_topic(TopicInfo('/winch/sensors', SENSORS, 'cdr', qos_yaml([qos_profile_dict(depth=50)])))
+    for k in range(n):
+        w.write('/winch/sensors', serialize_message(WinchSensors(encoder_events=k, encoder_count=k)),
+                k * 8_000_000)
+    w.close()
+    rclpy.init()
+    node = Node('bench_replay_sink')
+    got = []
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    node.create_subscription(WinchSensors, '/winch/sensors', lambda m: got.append(m.encoder_events),
+                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    proc = subprocess.Popen([KITE, 'replay', folder, '--rate', '0', '--wait-for-subscribers', '20'],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    end = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.01)
+    for _ in range(200):
+        rclpy.spin_once(node, timeout_sec=0.01)
+    out = proc.stdout.read()
+    node.destroy_node()
+    rclpy.shutdown()
+    import re
+    m = re.search(r'published (\d+) messages in ([\d.]+) s', out)
+    published, wall = int(m.group(1)), float(m.group(2))
+    return {'messages': published, 'wall_s': wall, 'messages_per_s': published / wall,
+            'received_by_subscriber': len(set(got)), 'in_order': got == sorted(got)}
+
+
+# --- 2. recorder CPU ------------------------------------------------------------------------
+PUBLISHER = r'''
+import sys, time, rclpy
+from rclpy.node import Node
+from kite_common.qos import STREAM
+from kite_interfaces.msg import WinchSensors
+rate, dur = float(sys.argv[1]), float(sys.argv[2])
+rclpy.init(); n = Node('bench_pub'); p = n.create_publisher(WinchSensors, '/bench/sensors', STREAM)
+while n.count_subscribers('/bench/sensors') == 0: rclpy.spin_once(n, timeout_sec=0.05)
+time.sleep(1.0)
+t0 = time.monotonic(); k = 0
+while time.monotonic() - t0 < dur:
+    due = int((time.monotonic() - t0) * rate)
+    while k < due:
+        p.publish(WinchSensors(encoder_events=k)); k += 1
+    time.sleep(0.002)
+print('SENT', k, time.monotonic() - t0, flush=True)
+time.sleep(1.0)
+'''
+
+
+def bench_recorder_cpu(tmp: str, rates=(500, 1000, 2000), dur_s: float = 20.0) -> dict:
+    rows = []
+    for rate in rates:
+        name = f'cpu{rate}'
+        rec = subprocess.Popen([exe('kite_control', 'recorder'), '--ros-args', '-p', f'output_dir:={tmp}',
+                                '-p', f'bag_name:={name}', '-p', 'topics:=/bench/sensors'],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        time.sleep(0.5)
+        pub = subprocess.Popen([sys.executable, '-c', PUBLISHER, str(rate), str(dur_s)], stdout=subprocess.PIPE,
+                               text=True)
+        # CPU over the publishing window only (after discovery)
+        wait(lambda: False, 3.0)
+        c0, t0 = cpu_s(rec.pid), time.monotonic()
+        pub.wait(dur_s + 60)
+        c1, t1 = cpu_s(rec.pid), time.monotonic()
+        out = pub.stdout.read()
+        sent = int(out.split()[1]) if out.startswith('SENT') else 0
+        rec.send_signal(signal.SIGINT)
+        rec.wait(30)
+        bag, store = decode_all(os.path.join(tmp, name))
+        seqs = [store.deserialize_cdr(m.data, m.type).encoder_events for m in bag.messages()]
+        gaps = int(np.sum(np.diff(seqs) != 1)) if len(seqs) > 1 else 0
+        core = (c1 - c0) / (t1 - t0)
+        rows.append({'rate_msgs_per_s': rate, 'sent': sent, 'recorded': len(seqs),
+                     'recorded_from_first': (seqs[-1] - seqs[0] + 1) if seqs else 0, 'sequence_gaps': gaps,
+                     'recorder_cpu_core_fraction': core, 'cpu_percent_per_1000_msgs_per_s': 100 * core / (rate / 1000)})
+    return {'duration_s': dur_s, 'rows': rows}
+
+
+# --- 3. the acceptance run ------------------------------------------------------------------
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+def bench_up(tmp: str, duration_s: float) -> dict:
+    port = free_udp_port()
+    folder = os.path.join(tmp, 'up')
+    cmd = [KITE, 'up', '--profile', 'sim', '--headless', '--record', folder, '--duration', str(duration_s),
+           '--mode', 'auto', '--console-port', '0', '--startup-timeout', '90',
+           '--set', f'sim.mavlink_url=udpout:127.0.0.1:{port}',
+           '--set', f'mavlink_bridge.fcu_url=udpin:127.0.0.1:{port}']
+    watch = RawWatch(WATCHED)
+    t0 = time.monotonic()
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=duration_s + 300)
+    finally:
+        seen = watch.close()
+    wall = time.monotonic() - t0
+    bags = [os.path.join(folder, d) for d in os.listdir(folder)] if os.path.isdir(folder) else []
+    result = {'duration_s': duration_s, 'wall_s': wall, 'exit_code': proc.returncode, 'bag': bags[0] if bags else None,
+              'stdout_tail': proc.stdout[-1500:]}
+    if not bags:
+        return result
+    bag_path = bags[0]
+    result.update(check_bag(bag_path))
+    result['independent_subscriber_vs_bag'] = compare_with_watch(bag_path, seen)
+    return result
+
+
+# Topics at the default rates, with their types: an independent raw subscriber in this process
+# keeps a hash of every message it gets; any it got inside the recorded window that the bag lacks
+# was dropped by the recorder (the subscriber's own losses cannot cause a false alarm).
+WATCHED = {'/winch/sensors': 'WinchSensors', '/winch/state': 'WinchState', '/winch/command': 'WinchCommand',
+           '/hw/encoder': 'HwEncoder', '/hw/analog': 'HwAnalog', '/hw/servo': 'HwServo', '/sim/truth': 'SimTruth',
+           '/controller/status': 'ControllerStatus', '/glider/state': 'GliderState'}
+
+
+class RawWatch:
+    def __init__(self, topics):
+        import threading
+
+        import rclpy
+        from rclpy.node import Node
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+        import kite_interfaces.msg as km
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, args=[])
+        self.node = Node('bench_raw_watch', context=self.ctx)
+        self.seen = {t: [] for t in topics}
+        qos = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
+        for topic, typ in topics.items():
+            self.node.create_subscription(getattr(km, typ), topic,
+                                          lambda data, t=topic: self.seen[t].append((time.time_ns(), hash(data))),
+                                          qos, raw=True)
+        from rclpy.executors import SingleThreadedExecutor
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+        self.running = True
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self):
+        while self.running:
+            self.ex.spin_once(timeout_sec=0.05)
+
+    def close(self):
+        self.running = False
+        self.thread.join(5)
+        self.node.destroy_node()
+        import rclpy
+        rclpy.shutdown(context=self.ctx)
+        return self.seen
+
+
+def compare_with_watch(bag_path, seen) -> dict:
+    from kite_control.bag.mcap_reader import open_bag
+    bag = open_bag(bag_path)
+    in_bag = {t: [] for t in seen}
+    for m in bag.messages(list(seen)):
+        in_bag[m.topic].append((m.log_time_ns, hash(m.data)))
+    out = {}
+    for topic, got in seen.items():
+        rec = in_bag[topic]
+        if not rec or not got:
+            out[topic] = {'watcher': len(got), 'bag': len(rec)}
+            continue
+        lo, hi = rec[0][0] + 500_000_000, rec[-1][0] - 500_000_000  # inside the recorded window, 0.5 s margin
+        inside = [h for t, h in got if lo <= t <= hi]
+        bag_hashes = {h for _t, h in rec}
+        out[topic] = {'watcher': len(got), 'bag': len(rec), 'watcher_inside_window': len(inside),
+                      'missing_from_bag': sum(1 for h in inside if h not in bag_hashes)}
+    return out
+
+
+def check_bag(bag_path: str) -> dict:
+    from mcap.reader import make_reader
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    from rosbags.typesys.msg import get_types_from_msg
+    out = {}
+    counts, decoded_ok, decode_errors = {}, 0, 0
+    seq = {'/winch/command': [], '/winch/sensors': [], '/hw/encoder': []}
+    stamps = {}
+    from pathlib import Path
+    with AnyReader([Path(bag_path)]) as r:
+        store = get_typestore(Stores.EMPTY)
+        for c in r.connections:
+            store.register(get_types_from_msg(c.msgdef.data, c.msgtype))
+        for c, _t, raw in r.messages():
+            try:
+                m = store.deserialize_cdr(raw, c.msgtype)
+                decoded_ok += 1
+            except Exception:
+                decode_errors += 1
+                continue
+            counts[c.topic] = counts.get(c.topic, 0) + 1
+            if c.topic == '/winch/command':
+                seq[c.topic].append(m.sequence)
+            elif c.topic == '/winch/sensors':
+                seq[c.topic].append(m.encoder_events)
+            elif c.topic == '/hw/encoder':
+                seq[c.topic].append(m.event_time_s)
+            if c.topic in ('/winch/sensors', '/winch/state'):
+                stamps.setdefault(c.topic, []).append(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)
+    out['topics'] = counts
+    out['messages'] = decoded_ok
+    out['rosbags_decode_errors'] = decode_errors
+    gaps = {}
+    for topic, values in seq.items():
+        if len(values) < 2:
+            gaps[topic] = None
+            continue
+        v = np.array(values)
+        if topic == '/hw/encoder':  # events every 8 ms of device time while the motor turns
+            gaps[topic] = {'non_increasing': int(np.sum(np.diff(v) <= 0))}
+        else:
+            d = np.diff(v)
+            gaps[topic] = {'first': int(v[0]), 'last': int(v[-1]), 'recorded': len(v),
+                           'expected_between_first_and_last': int(v[-1] - v[0] + 1),
+                           'missing': int(np.sum(d[d > 1] - 1)),
+                           'repeated_or_backwards': int(np.sum(d < 1))}
+    out['sequence_check'] = gaps
+    ws, st = set(stamps.get('/winch/sensors', [])), set(stamps.get('/winch/state', []))
+    out['winch_state_per_sensor_stamp'] = {'sensors': len(ws), 'state': len(st), 'state_without_sensor': len(st - ws)}
+    crc = {'files': 0, 'summary_message_count': 0}
+    for name in sorted(os.listdir(bag_path)):
+        if name.endswith('.mcap'):
+            with open(os.path.join(bag_path, name), 'rb') as f:
+                reader = make_reader(f, validate_crcs=True)
+                crc['summary_message_count'] += reader.get_summary().statistics.message_count
+                crc['messages_read_crc_checked'] = crc.get('messages_read_crc_checked', 0) + sum(
+                    1 for _ in reader.iter_messages())
+                crc['files'] += 1
+    out['mcap'] = crc
+    return out
+
+
+# --- 4. replay drives the estimator ---------------------------------------------------------
+def bench_replay_estimator(tmp: str, bag_path: str) -> dict:
+    out_dir = os.path.join(tmp, 'replayed')
+    est = subprocess.Popen([exe('kite_control', 'estimator'), '--ros-args', '-r', '__node:=estimator'],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rec = subprocess.Popen([exe('kite_control', 'recorder'), '--ros-args', '-p', f'output_dir:={out_dir}',
+                            '-p', 'bag_name:=b', '-p', 'topics:=/winch/state'],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        time.sleep(3.0)  # discovery of the two nodes; the replay waits for its subscriber itself
+        rp = subprocess.run([KITE, 'replay', bag_path, '--rate', '10', '--topics', '/winch/sensors',
+                             '--wait-for-subscribers', '30'], capture_output=True, text=True, timeout=900)
+        time.sleep(2.0)
+    finally:
+        for p in (rec, est):
+            p.send_signal(signal.SIGINT)
+            p.wait(30)
+    orig_bag, orig_store = decode_all(bag_path)
+    new_bag, new_store = decode_all(os.path.join(out_dir, 'b'))
+
+    def by_stamp(bag, store):
+        d = {}
+        for m in bag.messages(['/winch/state']):
+            s = store.deserialize_cdr(m.data, m.type)
+            d[s.header.stamp.sec * 1_000_000_000 + s.header.stamp.nanosec] = s
+        return d
+    a, b = by_stamp(orig_bag, orig_store), by_stamp(new_bag, new_store)
+    common = sorted(set(a) & set(b))
+    fields = ['cable_length_m', 'cable_speed_mps', 'tension_n', 'motor_speed_radps', 'mech_energy_j']
+    worst = {f: max((abs(getattr(a[k], f) - getattr(b[k], f)) for k in common), default=None) for f in fields}
+    exact = sum(1 for k in common if all(getattr(a[k], f) == getattr(b[k], f) for f in fields))
+    return {'replay_stdout': rp.stdout.strip()[-300:], 'recorded_states': len(a), 'replayed_states': len(b),
+            'matched_by_stamp': len(common), 'bit_exact_on_fields': exact, 'max_abs_difference': worst,
+            'fields': fields}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--duration', type=float, default=600.0, help='kite up acceptance run length, s')
+    ap.add_argument('--skip', nargs='*', default=[], choices=['replay', 'cpu', 'up', 'estimator'])
+    args = ap.parse_args(argv)
+    tmp = tempfile.mkdtemp(prefix='bench-bag-')
+    results = {'machine': {'cpus': os.cpu_count(), 'load_avg_at_start': os.getloadavg()}}
+    try:
+        if 'replay' not in args.skip:
+            results['replay_throughput'] = bench_replay(tmp)
+            print('replay:', results['replay_throughput'], flush=True)
+        if 'cpu' not in args.skip:
+            results['recorder_cpu'] = bench_recorder_cpu(tmp)
+            print('recorder cpu:', results['recorder_cpu'], flush=True)
+        if 'up' not in args.skip:
+            results['kite_up_record'] = bench_up(tmp, args.duration)
+            print('kite up:', json.dumps({k: v for k, v in results['kite_up_record'].items() if k != 'stdout_tail'}),
+                  flush=True)
+            bag = results['kite_up_record'].get('bag')
+            if bag and 'estimator' not in args.skip:
+                results['replay_drives_estimator'] = bench_replay_estimator(tmp, bag)
+                print('replay -> estimator:', results['replay_drives_estimator'], flush=True)
+    finally:
+        results['machine']['load_avg_at_end'] = os.getloadavg()
+        os.makedirs(os.path.dirname(OUT_JSON), exist_ok=True)
+        with open(OUT_JSON, 'w') as f:
+            json.dump(results, f, indent=2, default=str)
+        shutil.rmtree(tmp, ignore_errors=True)
+    print(f'wrote {OUT_JSON}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
