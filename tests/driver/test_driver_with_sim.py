@@ -90,29 +90,35 @@ def test_estop_sim_receives_neutral(rig):
 
 
 INJECTED = [
-    # (sim fault, value, driver parameters, commanded (main V, storage V), driver fault bit)
-    ('encoder_dropout', SimFault.Request.FAULT_ENCODER_DROPOUT, 0.0, ('encoder_stale_current_a:=1.0',), (6.0, 0.0),
-     WinchSensors.FAULT_ENCODER_STALE),
-    ('battery_sag', SimFault.Request.FAULT_BATTERY_SAG, 9.0, ('battery_hold_s:=0.3',), (6.0, 0.0),
-     WinchSensors.FAULT_UNDERVOLTAGE),
-    ('storage_overspeed', SimFault.Request.FAULT_STORAGE_OVERSPEED, 0.0, (), (0.0, 6.0),
+    # (sim fault, value, commanded (main V, storage V), driver fault bit)
+    ('encoder_dropout', SimFault.Request.FAULT_ENCODER_DROPOUT, 0.0, (6.0, 0.0), WinchSensors.FAULT_ENCODER_STALE),
+    ('battery_sag', SimFault.Request.FAULT_BATTERY_SAG, 9.0, (6.0, 0.0), WinchSensors.FAULT_UNDERVOLTAGE),
+    ('storage_overspeed', SimFault.Request.FAULT_STORAGE_OVERSPEED, 0.0, (0.0, 6.0),
      WinchSensors.FAULT_STORAGE_OVERSPEED),
 ]
 
 
-@pytest.mark.parametrize('name,fault,value,params,command,bit', INJECTED, ids=[i[0] for i in INJECTED])
-def test_sim_fault_injection_trips_the_driver(rig, name, fault, value, params, command, bit):
+def test_sim_fault_injection_trips_the_driver(rig):
+    """Each sim fault in turn on one sim + driver: trip, neutral at the sim, clear, re-arm."""
     w, start = rig
-    procs, cmd = start(*params)
-    cmd.main_v, cmd.storage_v = command
-    assert w.wait_for_message('/winch/sensors', 30.0, lambda m: m.fault_flags == 0
-                              and abs(m.main_applied_voltage_v - command[0]) < 0.5
-                              and abs(m.storage_applied_voltage_v - command[1]) < 0.5), procs[1].output()
-    assert w.wait_for(lambda: not w.last('/winch/sensors').fault_flags, 1.0)
-    t0 = time.time()
-    resp = w.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=fault, active=True, value=value), 10.0)
-    assert resp.success, resp.message
-    sensors = w.wait_for_message('/winch/sensors', 10.0, lambda m: m.fault_flags & bit)
-    assert sensors is not None, procs[1].output()[-2000:]
-    assert truth_pulse(w, 1500.0, 5.0, after=t0) is not None
-    print(f'{name}: driver fault after {stamp_to_s(sensors.header.stamp) - t0:.2f} s')
+    procs, cmd = start('encoder_stale_current_a:=1.0', 'battery_hold_s:=0.3')
+    for name, fault, value, command, bit in INJECTED:
+        cmd.main_v, cmd.storage_v = command
+        t_rearm = time.time()
+        assert w.wait_for(lambda: w.call(EStop, '/winch_driver/estop', EStop.Request(rearm=True, origin='test'),
+                                         10.0).success, 15.0), name
+        assert w.wait_for_message('/winch/sensors', 30.0, lambda m, c=command, t1=t_rearm: m.fault_flags == 0
+                                  and stamp_to_s(m.header.stamp) >= t1
+                                  and abs(m.main_applied_voltage_v - c[0]) < 0.5
+                                  and abs(m.storage_applied_voltage_v - c[1]) < 0.5), \
+            f'{name}: driver not following\n' + procs[1].output()[-2000:]
+        t0 = time.time()
+        resp = w.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=fault, active=True, value=value), 10.0)
+        assert resp.success, resp.message
+        sensors = w.wait_for_message('/winch/sensors', 10.0, lambda m, b=bit, t1=t0: m.fault_flags & b
+                                     and stamp_to_s(m.header.stamp) >= t1)
+        assert sensors is not None, f'{name}: no trip\n' + procs[1].output()[-2000:]
+        assert truth_pulse(w, 1500.0, 5.0, after=t0) is not None
+        print(f'{name}: driver fault after {stamp_to_s(sensors.header.stamp) - t0:.2f} s')
+        resp = w.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=fault, active=False), 10.0)
+        assert resp.success, resp.message

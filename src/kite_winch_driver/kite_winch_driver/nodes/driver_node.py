@@ -29,7 +29,7 @@ from kite_winch_driver.safety import FAULT_NAMES, Outputs, Readings, fault_names
 
 # Commands: keep only the newest; best effort matches reliable and best-effort publishers alike.
 COMMAND_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
-CHECK_PERIOD_S = 0.005      # watchdog checks between frames: neutral within a few ms of the timeout
+WATCHDOG_MARGIN_S = 0.001   # the watchdog timer fires this long after the timeout (neutral at once, not next frame)
 
 
 def _backend_params():
@@ -57,6 +57,7 @@ class WinchDriver(LifecycleNode):
         self._last_encoder_events = -1
         self._last_sensor_pub = 0.0
         self._timers = []
+        self._watchdog_timer = None
         self.sensors_pub = self.create_publisher(WinchSensors, '/winch/sensors', STREAM)
         self.joint_pub = self.create_publisher(JointState, '/winch/joint_states', STREAM)
         self.battery_pub = self.create_publisher(BatteryState, '/winch/battery', 10)
@@ -99,7 +100,9 @@ class WinchDriver(LifecycleNode):
         if self._estop_pending:
             core.estop(self._estop_pending)
         frame_s = settings.frame_s
-        self._timers = [self.create_timer(frame_s, self._on_frame), self.create_timer(CHECK_PERIOD_S, self._on_check),
+        # the watchdog timer is reset by every command: it fires only when commands stop (no polling)
+        self._watchdog_timer = self.create_timer(settings.watchdog_s + WATCHDOG_MARGIN_S, self._on_check)
+        self._timers = [self.create_timer(frame_s, self._on_frame), self._watchdog_timer,
                         self.create_timer(self.params['battery_publish_period_s'], self._publish_battery)]
         log.info(f"configured with backend '{values['backend']}'")
         return TransitionCallbackReturn.SUCCESS
@@ -133,6 +136,7 @@ class WinchDriver(LifecycleNode):
         for timer in self._timers:
             self.destroy_timer(timer)
         self._timers = []
+        self._watchdog_timer = None
         if self.core is not None:
             self.core.safety.deactivate()
             self.core.backend.close()
@@ -145,12 +149,17 @@ class WinchDriver(LifecycleNode):
                 self.get_logger().warning(note)
             with self.core.lock:
                 self.core.safety.update_settings(settings)
+            if self._watchdog_timer is not None:
+                self._watchdog_timer.timer_period_ns = int((settings.watchdog_s + WATCHDOG_MARGIN_S) * 1e9)
+                self._watchdog_timer.reset()
 
     # ---- inputs ---------------------------------------------------------------------------
     def _on_command(self, msg: WinchCommand) -> None:
         if self.core is None:
             return
         refused = self.core.command(msg.main_voltage_v, msg.storage_voltage_v, msg.arm, msg.sequence)
+        if self._watchdog_timer is not None:
+            self._watchdog_timer.reset()
         if refused:
             self.get_logger().warning(refused, throttle_duration_sec=1.0)
 
@@ -184,6 +193,11 @@ class WinchDriver(LifecycleNode):
         if self.core is None:
             return
         self._last_out = self.core.frame()
+        with self.core.lock:
+            readings = self.core.safety.readings
+            if readings.encoder_events != self._last_encoder_events:
+                self._last_encoder_events = readings.encoder_events
+                self._publish_joint(readings)      # at the frame rate: a state view, not the event stream
         # keep /winch/sensors alive (fault bits) when the encoder is silent
         if time.monotonic() - self._last_sensor_pub > 0.1:
             with self.core.lock:
@@ -202,7 +216,6 @@ class WinchDriver(LifecycleNode):
 
     def _on_sensors(self, readings: Readings, outputs: Outputs) -> None:
         self._publish_sensors(readings, outputs)
-        self._publish_joint(readings)
 
     def _publish_sensors(self, r: Readings, out: Outputs) -> None:
         self._last_sensor_pub = time.monotonic()

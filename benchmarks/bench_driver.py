@@ -1,0 +1,233 @@
+"""Winch driver benchmark: command-to-pulse latency, sensor publish rate, watchdog and e-stop reaction.
+
+Runs the real driver process (sim backend) against a stand-in for the sim's hardware seam (125 Hz
+encoder and analog, as kite_sim publishes) and a 50 Hz command publisher with irregular phase, all
+in one ROS domain of its own. Also times the plain-Python core per call. Writes
+docs/benchmarks/driver.json. Run from the repo root with env.sh sourced (make bench).
+"""
+from __future__ import annotations
+
+import json
+import os
+import random
+import sys
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, 'tests'))
+sys.path.insert(0, os.path.join(ROOT, 'tests', 'driver'))
+os.environ['ROS_DOMAIN_ID'] = os.environ.get('KITE_BENCH_DOMAIN_ID', str(180 + os.getpid() % 40))
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+from seam import FakeSeam  # noqa: E402
+
+from kite_common.timeutil import stamp_to_s  # noqa: E402
+from kite_interfaces.msg import HwServo, WinchCommand, WinchSensors  # noqa: E402
+from kite_interfaces.srv import EStop  # noqa: E402
+from kite_winch_driver.backends.base import Backend  # noqa: E402
+from kite_winch_driver.conversions import ratio_from_1122_current, sensor_v_from_1135_voltage  # noqa: E402
+from kite_winch_driver.core import DriverCore  # noqa: E402
+
+from helpers.procs import start_node  # noqa: E402
+from helpers.ros import Watcher  # noqa: E402
+
+OUT = os.path.join(ROOT, 'docs', 'benchmarks', 'driver.json')
+LATENCY_S = 30.0
+REPS = 15
+
+
+def pct(values, q):
+    v = sorted(values)
+    return v[min(len(v) - 1, int(round(q / 100.0 * (len(v) - 1))))] if v else float('nan')
+
+
+def summary_ms(values):
+    return {'n': len(values), 'p50_ms': round(pct(values, 50) * 1e3, 2), 'p99_ms': round(pct(values, 99) * 1e3, 2),
+            'max_ms': round(max(values) * 1e3, 2) if values else None}
+
+
+class Commander:
+    """Publishes WinchCommand from the bench node; records the publish time of each distinct voltage."""
+
+    def __init__(self, w):
+        self.node = w.node
+        self.pub = self.node.create_publisher(WinchCommand, '/winch/command', 10)
+        self.seq = 0
+        self.sent = {}          # expected main pulse (rounded) -> publish time (s, ROS clock)
+
+    def send(self, main_v, arm=True):
+        self.seq += 1
+        msg = WinchCommand(main_voltage_v=main_v, storage_voltage_v=0.0, sequence=self.seq, arm=arm)
+        t = time.time()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int((t % 1) * 1e9)
+        self.pub.publish(msg)
+        return t
+
+
+def wait(pred, timeout):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if pred():
+            return True
+        time.sleep(0.002)
+    return pred()
+
+
+def bench_process():
+    w = Watcher('bench_driver')
+    w.subscribe(HwServo, '/hw/servo', keep=200000)
+    w.subscribe(WinchSensors, '/winch/sensors', keep=200000)
+    seam = FakeSeam(w)
+    driver = start_node('kite_winch_driver', 'winch_driver', '-p', 'pulse_slew_us_per_s:=100000.0')
+    cmd = Commander(w)
+    results = {}
+    try:
+        if not w.wait_for_node('winch_driver', 30.0):
+            raise RuntimeError('driver did not start:\n' + driver.output())
+        # --- A: command-to-pulse latency, commands at 50 Hz with random phase against the frames
+        levels = [1.0 + 0.25 * i for i in range(40)]        # distinct pulses 1520.8 .. 1906 us
+        end = time.monotonic() + 5.0
+        while time.monotonic() < end and not (w.last('/hw/servo') and w.last('/hw/servo').main_pulse_us > 1501):
+            cmd.send(1.0)
+            time.sleep(0.02)
+        sent = []
+        n_servo0, n_sens0, enc0 = w.count('/hw/servo'), w.count('/winch/sensors'), seam.position
+        t_start = time.monotonic()
+        i = 0
+        while time.monotonic() - t_start < LATENCY_S:
+            v = levels[i % len(levels)]
+            sent.append((cmd.send(v), time.monotonic(), 1500.0 + 500.0 * v / 24.0))
+            i += 1
+            time.sleep(0.02 + random.uniform(0.0, 0.007))
+        duration = time.monotonic() - t_start
+        time.sleep(0.1)
+        servo = list(w.messages['/hw/servo'])[n_servo0:]
+        arrivals = list(w.arrivals['/hw/servo'])[n_servo0:]
+        driver_lat, e2e_lat = [], []
+        j = 0
+        for t_pub, mono_pub, pulse in sent:
+            # the first frame at or after the publish that carries this command's pulse
+            while j < len(servo) and stamp_to_s(servo[j].header.stamp) < t_pub:
+                j += 1
+            for k in range(j, min(j + 5, len(servo))):
+                if abs(servo[k].main_pulse_us - pulse) < 0.05:
+                    driver_lat.append(stamp_to_s(servo[k].header.stamp) - t_pub)
+                    e2e_lat.append(arrivals[k] - mono_pub)
+                    break
+        sensors = list(w.messages['/winch/sensors'])[n_sens0:]
+        events = {m.encoder_events for m in sensors}
+        encoder_sent = (seam.position - enc0) // 20
+        results['command_to_pulse'] = {
+            'commands': len(sent), 'matched': len(driver_lat),
+            'publish_to_frame': summary_ms(driver_lat),
+            'publish_to_received_pulse': summary_ms(e2e_lat),
+            'note': 'publish time -> stamp of the first HwServo frame carrying the command; includes waiting '
+                    'for the next 20 ms frame (uniform 0-20 ms)'}
+        results['sensor_publish'] = {
+            'duration_s': round(duration, 2), 'encoder_events_sent': encoder_sent,
+            'winch_sensors_messages': len(sensors), 'distinct_encoder_events_published': len(events),
+            'rate_hz': round(len(sensors) / duration, 1),
+            'encoder_event_coverage': round(len(events) / max(1, encoder_sent), 4)}
+        # --- C: watchdog reaction after the commands stop
+        wd = []
+        for _ in range(REPS):
+            t_last = None
+            for _k in range(10):
+                t_last = cmd.send(6.0)
+                time.sleep(0.02)
+            if not wait(lambda: abs(w.last('/hw/servo').main_pulse_us - 1625.0) < 0.1, 3.0):
+                continue
+            n0 = w.count('/hw/servo')
+            if not wait(lambda n0=n0: any(m.main_pulse_us == 1500.0 for m in w.messages['/hw/servo'][n0:]), 3.0):
+                continue
+            first = next(m for m in w.messages['/hw/servo'][n0:] if m.main_pulse_us == 1500.0)
+            wd.append(stamp_to_s(first.header.stamp) - t_last)
+        results['watchdog_reaction'] = dict(summary_ms(wd), timeout_ms=100.0,
+                                            note='last command publish -> first neutral HwServo stamp')
+        # --- D: e-stop reaction
+        client = w.node.create_client(EStop, '/winch_driver/estop')
+        client.wait_for_service(timeout_sec=10.0)
+        es = []
+        for _ in range(REPS):
+            for _k in range(10):
+                cmd.send(6.0)
+                time.sleep(0.02)
+            if not wait(lambda: abs(w.last('/hw/servo').main_pulse_us - 1625.0) < 0.1, 3.0):
+                continue
+            n0 = w.count('/hw/servo')
+            t_call = time.time()
+            fut = client.call_async(EStop.Request(rearm=False, origin='bench'))
+            wait(fut.done, 5.0)
+            if wait(lambda n0=n0: any(m.main_pulse_us == 1500.0 for m in w.messages['/hw/servo'][n0:]), 3.0):
+                first = next(m for m in w.messages['/hw/servo'][n0:] if m.main_pulse_us == 1500.0)
+                es.append(stamp_to_s(first.header.stamp) - t_call)
+            fut = client.call_async(EStop.Request(rearm=True, origin='bench'))
+            wait(fut.done, 5.0)
+        results['estop_reaction'] = dict(summary_ms(es), note='service call -> first neutral HwServo stamp')
+    finally:
+        w.close()
+        driver.stop()
+    return results
+
+
+class NullBackend(Backend):
+    name = 'null'
+
+    def configure(self, settings, sink, node=None):
+        pass
+
+    def activate(self):
+        pass
+
+    def write(self, main_pulse_us, storage_pulse_us):
+        pass
+
+    def go_safe(self):
+        pass
+
+    def close(self):
+        pass
+
+
+def bench_core(n=20000):
+    t = [0.0]
+    core = DriverCore(NullBackend(), clock=lambda: t[0])
+    core.activate()
+    ratio0, batt = ratio_from_1122_current(5.0), sensor_v_from_1135_voltage(24.0)
+    frame, cmd, sensor = [], [], []
+    for i in range(n):
+        t[0] += 0.004
+        a = time.perf_counter()
+        core.on_analog(ratio0, 0.5, batt)
+        core.on_encoder(i, 1, 4.0, t[0])
+        b = time.perf_counter()
+        core.command(6.0, 0.0, True, i)
+        c = time.perf_counter()
+        core.frame()
+        d = time.perf_counter()
+        sensor.append(b - a)
+        cmd.append(c - b)
+        frame.append(d - c)
+
+    def us(v):
+        return {'p50_us': round(pct(v, 50) * 1e6, 1), 'p99_us': round(pct(v, 99) * 1e6, 1)}
+    return {'calls': n, 'sensor_event': us(sensor), 'command': us(cmd), 'frame': us(frame)}
+
+
+def main():
+    t0 = time.monotonic()
+    load_before = os.getloadavg()
+    results = {'core_in_process': bench_core()}
+    results.update(bench_process())
+    results['machine'] = {'cpus': os.cpu_count(), 'loadavg_1min_before': round(load_before[0], 2),
+                          'loadavg_1min_after': round(os.getloadavg()[0], 2)}
+    results['wall_s'] = round(time.monotonic() - t0, 1)
+    os.makedirs(os.path.dirname(OUT), exist_ok=True)
+    with open(OUT, 'w') as f:
+        json.dump(results, f, indent=2)
+    print(json.dumps(results, indent=2))
+    return 0 if results['command_to_pulse']['matched'] else 1
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
