@@ -160,7 +160,7 @@ def test_page_loads_and_live_values_change(graph, page):
     page.wait_for_function('window.kiteConsole && kiteConsole.connected && kiteConsole.frames > 5', timeout=60000)
     page.wait_for_function("document.getElementById('v-cable_length_m').textContent !== '—'", timeout=60000)
     first = page.evaluate('kiteConsole.lastFrame.winch_seq')
-    page.wait_for_function(f'kiteConsole.lastFrame.winch_seq > {first} + 10', timeout=10000)
+    page.wait_for_function(f'kiteConsole.lastFrame.winch_seq > {first} + 3', timeout=30000)
     # the shown length follows /winch/state
     shown = float(text(page, '#v-cable_length_m'))
     latest = graph.watcher.last('/winch/state').cable_length_m

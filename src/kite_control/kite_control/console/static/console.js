@@ -142,7 +142,10 @@
       scales: Object.assign({ x: { time: true } }, scales || {}),
       axes: [
         { stroke: '#000', grid: { stroke: '#bbb', width: 1 }, ticks: { stroke: '#000' }, font: AXIS_FONT, size: 22,
-          values: (u, splits) => splits.map((t) => new Date(t * 1000).toISOString().substring(11, 19)) },
+          values: (u, splits) => {   // UTC clock time; tenths when the ticks are closer than a second
+            const sub = splits.length > 1 && splits[1] - splits[0] < 1;
+            return splits.map((t) => new Date(t * 1000).toISOString().substring(sub ? 14 : 11, sub ? 21 : 19));
+          } },
         { stroke: '#000', grid: { stroke: '#bbb', width: 1 }, ticks: { stroke: '#000' }, font: AXIS_FONT, size: axisSize, scale: series[0].scale || 'y' },
       ],
       series: [{}].concat(series.map((s, i) => ({ label: s.label, stroke: s.color || COLORS[i], width: 2, scale: s.scale || 'y',
