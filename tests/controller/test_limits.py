@@ -4,7 +4,9 @@ import pytest
 from kite_control.control import limits as L
 from kite_control.control.settings import ControllerSettings
 
-S = ControllerSettings()
+# pinned so the tests do not move with the defaults
+S = ControllerSettings().with_values({'cable_min_m': 200.0, 'cable_max_m': 300.0, 'cable_hard_min_m': 100.0,
+                                     'cable_hard_max_m': 450.0, 'launch_max_cable_m': 150.0})
 R, KE = S.motor_resistance_ohm, S.motor_k_e_vs_per_rad
 
 
@@ -14,7 +16,7 @@ def x(length=250.0, omega=0.0, current=0.0, tension=50.0, battery=24.0, flying=T
 
 def test_within_limits_passes_unchanged():
     lim = L.Limits(S)
-    assert lim.apply(5.0, -3.0, x(omega=150.0)) == (5.0, -3.0, 0)
+    assert lim.apply(5.0, -3.0, x(omega=150.0)) == (5.0, -3.0, 0)     # K_e*omega 7.4 V: -13.8 A
 
 
 def test_peak_current_clips_voltage_window():
@@ -68,10 +70,16 @@ def test_cable_hard_min_stops_reel_in_torque():
     assert v == pytest.approx(KE * -300.0)                  # zero current: no pull
 
 
-def test_tension_margin_stops_pulling_only_when_flying():
+def test_tension_margin_keeps_a_minimum_pull_when_flying():
     lim = L.Limits(S)
-    v, _, flags = lim.apply(-16.0, 0.0, x(omega=-300.0, tension=2.0))
+    i_floor = S.tension_margin_n / (S.winch_ratio_per_m * S.motor_k_t_nm_per_a)
+    # a freewheeling demand (V = back emf, no current) at slack tension: the limit adds the minimum pull
+    v, _, flags = lim.apply(KE * 300.0, 0.0, x(omega=300.0, tension=0.0))
     assert flags == L.LIMIT_TENSION_LOW
-    assert v == pytest.approx(KE * -300.0)
-    v, _, flags = lim.apply(-16.0, 0.0, x(omega=-300.0, tension=2.0, flying=False))
+    assert (v - KE * 300.0) / R == pytest.approx(-i_floor)
+    # a stronger pull passes unchanged, and the flag clears with tension above the margin
+    v, _, flags = lim.apply(-16.0, 0.0, x(omega=-300.0, tension=20.0))
     assert v == -16.0 and flags == 0
+    # not flying (STOP, LAUNCH): no floor
+    v, _, flags = lim.apply(KE * 300.0, 0.0, x(omega=300.0, tension=0.0, flying=False))
+    assert v == pytest.approx(KE * 300.0) and flags == 0

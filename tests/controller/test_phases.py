@@ -9,7 +9,9 @@ from kite_control.control import phases as P
 from kite_control.control.relay import PHASE_REEL_IN, PHASE_REEL_OUT
 from kite_control.control.settings import ControllerSettings
 
-S = ControllerSettings()
+# pinned so the tests do not move with the defaults
+S = ControllerSettings().with_values({'cable_min_m': 200.0, 'cable_max_m': 300.0, 'cable_hard_min_m': 100.0,
+                                     'cable_hard_max_m': 450.0, 'launch_max_cable_m': 150.0})
 
 
 def machine(t=0.0, **kw):
@@ -198,17 +200,53 @@ def test_arm_only_after_accepted_request():
     assert pm.arm_wanted(0.1) and not pm.arm_wanted(1.0)
 
 
-def test_adaptive_reel_out_current_follows_speed():
+def test_adaptive_reel_out_law_is_c_v_squared():
     pm = machine(length=210.0)
     assert pm.request_mode(P.MODE_ADAPTIVE)[0]
-    currents = []
-    for i, speed in enumerate([2.0] * 100 + [12.0] * 100):
+    kkt = S.winch_ratio_per_m * S.motor_k_t_nm_per_a
+    for i, speed in enumerate([2.0] * 10 + [3.0] * 10):
         t = 0.02 * (i + 1)
-        pm.update(t, state(t=t, length=220.0, speed=speed), glider(t=t, airspeed=22.0, alt=100.0))
-        currents.append(pm.deploy_current_now_a)
-    # slower than the target: less current (down to the minimum); faster: more, up to the peak
-    assert currents[99] < S.deploy_current_a < currents[-1]
-    assert currents[99] >= S.adaptive_min_deploy_current_a and currents[-1] <= S.main_current_peak_a
+        d = pm.update(t, state(t=t, length=220.0, speed=speed), glider(t=t, airspeed=22.0, alt=100.0))
+        if i in (9, 19):
+            want = S.adaptive_tension_per_speed2 * speed ** 2 / kkt        # |i| = c v^2 / (k K_t)
+            assert pm.deploy_current_now_a == pytest.approx(want)
+            omega = S.winch_ratio_per_m * speed                           # and Figure 10.8 makes it
+            assert d.main_voltage_v == pytest.approx(0.0491 * omega - 0.177 * want)
+    # at rest the law asks for the least current, never zero and never above the peak
+    pm.update(1.0, state(t=1.0, length=220.0, speed=0.0), glider(t=1.0))
+    assert pm.deploy_current_now_a == S.adaptive_min_current_a
+
+
+def test_adaptive_reel_in_brakes_first_then_holds_speed_and_trims_pitch():
+    pm = machine(length=290.0)
+    assert pm.request_mode(P.MODE_ADAPTIVE)[0]
+    t = 0.02
+    pm.update(t, state(t=t, length=301.0, speed=3.0), glider(t=t))      # relay: reel-in
+    assert pm.phase == PHASE_REEL_IN
+    w = S.winch_ratio_per_m * 3.0
+    t += 0.02
+    d = pm.update(t, state(t=t, length=301.0, speed=3.0), glider(t=t))
+    assert d.main_voltage_v == pytest.approx(0.0491 * w - 0.177 * S.main_current_peak_a)   # braking at the peak
+    # reeling in slower than the target: the speed loop raises the current; high tension lowers the pitch
+    pitches, currents = [], []
+    for _ in range(100):
+        t += 0.02
+        pm.update(t, state(t=t, length=250.0, speed=-1.0, tension=40.0), glider(t=t))
+        pitches.append(pm.adaptive.pitch_in_rad)
+        currents.append(pm.retrieve_current_now_a)
+    assert currents[-1] == S.adaptive_reel_in_current_max_a
+    assert pitches[-1] < pitches[0] < S.adaptive_pitch_retrieve_rad
+    for _ in range(100):                       # tension below the target: pitch comes back up
+        t += 0.02
+        pm.update(t, state(t=t, length=250.0, speed=-4.5, tension=2.0), glider(t=t))
+    assert pm.adaptive.pitch_in_rad > pitches[-1]
+
+
+def test_adaptive_pitch_is_slew_limited():
+    pm = machine(length=210.0)
+    assert pm.request_mode(P.MODE_ADAPTIVE)[0]
+    d = pm.update(0.02, state(t=0.02, length=220.0, speed=1.0), glider(t=0.02))
+    assert abs(d.pitch_setpoint_rad - S.pitch_retrieve_rad) <= S.adaptive_pitch_rate_rad_per_s * 0.02 + 1e-12
 
 
 def test_settings_refuse_bad_values_with_reason():

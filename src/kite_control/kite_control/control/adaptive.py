@@ -1,13 +1,20 @@
 """ADAPTIVE: set-points chosen from the estimated state, so one tuning serves 18-28 m/s.
 
-Reel-out: the tether delivers T*v with T ~ (v_w cos(beta) - v)^2 (quasi-steady pendulum, wind
-v_w, tether elevation beta), maximal at v = v_w cos(beta) / 3 (Loyd's ratio). So the reel-out
-current is not fixed (as AUTO's 20 or 25 A) but is what a slow speed loop needs to hold
-v = adaptive_speed_ratio * v_w * cos(beta); the main voltage follows from Figure 10.8's law.
-Reel-in: the cheapest retrieval pulls with a low, fixed tension (current = T/(k*K_t), eq 3.24
-at steady speed) while the glider's pitch is lowered with the wind (the thesis's own finding:
--3 deg at 22 m/s, -5 deg at 25 m/s, Table 6.4) and raised again near the ground.
-Wind is estimated from the autopilot's airspeed and the reel speed (see WindEstimate).
+Reel-out. The glider's pull falls with reel-out speed, T ~ T0 (1 - v/v')^2 (T0 ~ v_w^2, v' ~ v_w:
+quasi-steady, the effective wind along the tether), and T*v is largest at v = v'/3 (Loyd's
+ratio). There T = 4 T0/9 and v^2 = v'^2/9, so T/v^2 = 4 T0/v'^2 does not depend on the wind: the
+winch that brakes with T = c*v^2 runs at the optimal speed in every wind with one c. The current
+that makes that tension is |i| = c v^2 / (k K_t) (eq 3.24 at steady speed), and Figure 10.8's
+law turns it into the main voltage. Higher speed and lower current also raise the motor's
+efficiency, 1 - R|i|/(K_e omega), which is why the gain over AUTO is larger electrically.
+Reel-in. The cheapest retrieval is a fast one at low tension: a speed loop holds the reel-in speed
+(capped below what the measured battery voltage can drive) with the current limited, and the
+glider's pitch is trimmed by an integral loop on the measured tension so the tether pulls the
+target tension — lower pitch when the tension is higher (stronger wind), higher when it sags
+toward slack; the trimmed pitch carries over to the next cycle. Near the ground the pitch is
+raised in proportion.
+Wind is estimated from the autopilot's airspeed and the reel speed (WindEstimate), for the
+reel-out pitch schedule and the status.
 """
 from __future__ import annotations
 
@@ -52,36 +59,42 @@ class AdaptivePolicy:
     def __init__(self, settings: ControllerSettings):
         self.s = settings
         self.wind = WindEstimate(settings.adaptive_wind_default_mps)
-        self.speed_loop = PI(settings.adaptive_speed_kp_a_per_mps, settings.adaptive_speed_ki_a_per_m,
-                             settings.adaptive_min_deploy_current_a, settings.main_current_peak_a)
+        self.reel_in_loop = PI(settings.adaptive_speed_kp_a_per_mps, settings.adaptive_speed_ki_a_per_m,
+                               settings.adaptive_min_current_a, settings.adaptive_reel_in_current_max_a)
+        self.pitch_in_rad = settings.adaptive_pitch_retrieve_rad
         self.target_speed_mps = 0.0
 
     def start_phase(self) -> None:
-        """Every phase change restarts the reel-out loop from AUTO's deploy current (10.3.3)."""
-        self.speed_loop.reset(self.s.deploy_current_a)
+        """Every phase change restarts the speed loop (10.3.3); the learned reel-in pitch is kept."""
+        self.reel_in_loop.reset(self.s.adaptive_min_current_a)
 
-    def reel_out_current_a(self, cable_speed_mps: float, dt_s: float) -> float:
-        """Magnitude of the reel-out current: more braking when faster than the target."""
-        self.target_speed_mps = (self.s.adaptive_speed_ratio * self.wind.wind_mps
-                                 * math.cos(self.wind.elevation_rad))
-        return self.speed_loop.update(cable_speed_mps - self.target_speed_mps, dt_s)
+    def reel_out_current_a(self, cable_speed_mps: float) -> float:
+        """|i| = c v^2 / (k K_t): the tension-speed law that holds Loyd's ratio in any wind."""
+        s = self.s
+        v = max(0.0, cable_speed_mps)
+        self.target_speed_mps = v
+        i = s.adaptive_tension_per_speed2 * v * v / (s.winch_ratio_per_m * s.motor_k_t_nm_per_a)
+        return max(s.adaptive_min_current_a, min(s.main_current_peak_a, i))
 
-    def reel_in_current_a(self) -> float:
-        """eq 3.24 at steady speed: tension T = k*K_t*|i| holds the tether at the target."""
-        k = self.s.winch_ratio_per_m
-        return self.s.adaptive_retrieve_tension_n / (k * self.s.motor_k_t_nm_per_a)
+    def reel_in_current_a(self, cable_speed_mps: float, battery_voltage_v: float, dt_s: float) -> float:
+        """Speed loop: more reel-in current while slower than the target speed (speeds negative)."""
+        s = self.s
+        v_battery = battery_voltage_v if battery_voltage_v > 1.0 else s.main_voltage_max_v
+        v_max = 0.9 * min(v_battery, s.main_voltage_max_v) / (s.motor_k_e_vs_per_rad * s.winch_ratio_per_m)
+        self.target_speed_mps = -min(s.adaptive_reel_in_speed_mps, v_max)
+        return self.reel_in_loop.update(cable_speed_mps - self.target_speed_mps, dt_s)
+
+    def trim_reel_in_pitch(self, tension_n: float, glider: Optional[GliderInfo], dt_s: float) -> float:
+        s = self.s
+        self.pitch_in_rad -= s.adaptive_pitch_gain_rad_per_ns * (tension_n - s.adaptive_retrieve_tension_n) * dt_s
+        self.pitch_in_rad = max(s.adaptive_pitch_min_rad, min(s.pitch_deploy_rad, self.pitch_in_rad))
+        p = self.pitch_in_rad
+        if glider is not None and glider.relative_altitude_m < s.adaptive_min_altitude_m:
+            p += math.radians(1.0) * (s.adaptive_min_altitude_m - glider.relative_altitude_m)
+        return max(s.adaptive_pitch_min_rad, min(s.pitch_deploy_rad, p))
 
     def pitch_out_rad(self) -> float:
         s = self.s
         p = s.adaptive_pitch_deploy_rad + s.adaptive_pitch_deploy_slope_rad_per_mps * (self.wind.wind_mps
                                                                                      - WIND_REF_MPS)
         return max(s.adaptive_pitch_min_rad, min(0.6, p))
-
-    def pitch_in_rad(self, glider: Optional[GliderInfo]) -> float:
-        s = self.s
-        p = s.adaptive_pitch_retrieve_rad + s.adaptive_pitch_retrieve_slope_rad_per_mps * (self.wind.wind_mps
-                                                                                         - WIND_REF_MPS)
-        if glider is not None and glider.relative_altitude_m < s.adaptive_min_altitude_m:
-            # near the ground: pitch up in proportion, 1 deg per m below the floor
-            p += math.radians(1.0) * (s.adaptive_min_altitude_m - glider.relative_altitude_m)
-        return max(s.adaptive_pitch_min_rad, min(s.pitch_deploy_rad, p))

@@ -4,7 +4,9 @@ Each rule clips the main drive voltage through the steady motor equation i = (V 
 (eq 3.25 with L di/dt ~ 0), so a current limit is a voltage window around the back emf:
 - cable at the hard maximum and paying out: strongest braking the current limit allows;
 - cable at the hard minimum and reeling in: no reel-in torque (V >= K_e*omega);
-- tension below the margin while flying: no reel-in torque either (the winch stops pulling);
+- while flying, never less pull than the tension margin: the current stays at or below
+  -margin/(k*K_t) (eq 3.24 at steady speed), so the winch always takes up slack and the tether
+  cannot be paid out unloaded;
 - peak current, and the continuous rating as an rms (I^2 t) filter of the measured current;
 - voltage: never beyond the drive limit nor the battery voltage.
 """
@@ -65,6 +67,11 @@ class Limits:
         flags = 0
         emf = s.motor_k_e_vs_per_rad * x.motor_speed_radps        # eq 3.25: back emf
         i_lim, i_flag = self.current_limit_a()
+        if x.flying:          # first: the cable-length rules below override it
+            if x.tension_n < s.tension_margin_n:
+                flags |= LIMIT_TENSION_LOW
+            i_floor = s.tension_margin_n / (s.winch_ratio_per_m * s.motor_k_t_nm_per_a)
+            main_v = min(main_v, emf - s.motor_resistance_ohm * i_floor)
         if x.cable_length_m >= s.cable_hard_max_m:
             flags |= LIMIT_CABLE_MAX
             if x.motor_speed_radps > 0.0:
@@ -73,9 +80,6 @@ class Limits:
             flags |= LIMIT_CABLE_MIN
             if x.motor_speed_radps <= 0.0:
                 main_v = max(main_v, emf)
-        if x.flying and x.tension_n < s.tension_margin_n:
-            flags |= LIMIT_TENSION_LOW
-            main_v = max(main_v, emf)
         lo, hi = emf - s.motor_resistance_ohm * i_lim, emf + s.motor_resistance_ohm * i_lim
         if main_v < lo or main_v > hi:
             flags |= i_flag

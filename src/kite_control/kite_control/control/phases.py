@@ -10,7 +10,7 @@ tension: never slack, never generating) at the retrieve pitch. FAULT is left onl
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional, Tuple
 
 from kite_control.control import limits as L
@@ -71,6 +71,7 @@ class PhaseMachine:
         self._after_launch: Optional[int] = None
         self._arm_t: Optional[float] = None
         self._last_t: Optional[float] = None
+        self._pitch_base: Optional[float] = None   # ADAPTIVE's slew starts from the glider's own pitch
         self.deploy_current_now_a = settings.deploy_current_a
         self.retrieve_current_now_a = settings.retrieve_current_a
         self.pitch_deploy_now_rad = settings.pitch_deploy_rad
@@ -86,8 +87,8 @@ class PhaseMachine:
         self.relay = LengthRelay(s.cable_min_m, s.cable_max_m)
         wind = getattr(self, 'adaptive', None)
         self.adaptive = AdaptivePolicy(s)
-        if wind is not None:
-            self.adaptive.wind = wind.wind
+        if wind is not None:             # what ADAPTIVE learned survives a set-point change
+            self.adaptive.wind, self.adaptive.pitch_in_rad = wind.wind, wind.pitch_in_rad
         self.accounting = getattr(self, 'accounting', None) or CycleAccounting()
 
     def set_settings(self, settings: ControllerSettings) -> None:
@@ -181,6 +182,8 @@ class PhaseMachine:
         self._reset_loops(t_s)
         if mode in CYCLING_MODES and self._ctx.state is not None:
             self.phase = self.relay.start(self._ctx.state.cable_length_m)
+        g = self._ctx.glider
+        self._pitch_base = g.pitch_rad if g is not None else None
 
     def _reset_loops(self, t_s: float) -> None:
         self.storage_loop.reset()
@@ -285,6 +288,11 @@ class PhaseMachine:
             return self._retrieve(st, dt, s.retrieve_current_a), self._storage(st, dt), s.pitch_retrieve_rad
         # AUTO / ADAPTIVE: the relay of Figure 6.1
         phase = self.relay.update(st.cable_length_m)
+        if mode == MODE_ADAPTIVE and s.adaptive_speed_lead_s > 0.0:
+            # the estimate lags (the lag filters' delay); its acceleration extrapolates the speed
+            # by that much, so the steady-law feedforwards do not fight a reversing drum
+            v = st.cable_speed_mps + st.cable_accel_mps2 * s.adaptive_speed_lead_s
+            st = replace(st, cable_speed_mps=v, motor_speed_radps=v * s.winch_ratio_per_m)
         if phase != self.phase:
             self.phase = phase
             self._reset_loops(t_s)
@@ -294,14 +302,40 @@ class PhaseMachine:
         else:
             self.adaptive.wind.update(glider, st.cable_length_m, st.cable_speed_mps, dt)
             if phase == PHASE_REEL_OUT:
-                self.deploy_current_now_a = self.adaptive.reel_out_current_a(st.cable_speed_mps, dt)
-            self.retrieve_current_now_a = self.adaptive.reel_in_current_a()
+                self.deploy_current_now_a = self.adaptive.reel_out_current_a(st.cable_speed_mps)
+            elif st.cable_speed_mps > s.adaptive_brake_speed_mps:
+                # reel-in begins by braking the drum at the peak current (this still generates) while
+                # the pitch comes down at its slew rate: with the reel-in current alone the unloaded
+                # drum overruns the glider and the tether goes slack
+                # (the steady law without Figure 10.8's 0 V clamp, so the pull continues through zero speed)
+                pitch = self._slew(self.adaptive.pitch_in_rad, dt)
+                # bumpless hand-over: the reel-in speed loop will start from its highest current
+                self.adaptive.reel_in_loop.reset(s.adaptive_reel_in_current_max_a)
+                v = s.motor_k_e_vs_per_rad * st.motor_speed_radps - s.motor_resistance_ohm * s.main_current_peak_a
+                return v, self._storage(st, dt), pitch
+            else:
+                self.retrieve_current_now_a = self.adaptive.reel_in_current_a(st.cable_speed_mps,
+                                                                              st.battery_voltage_v, dt)
+                self.pitch_retrieve_now_rad = self.adaptive.trim_reel_in_pitch(st.tension_n, glider, dt)
             self.pitch_deploy_now_rad = self.adaptive.pitch_out_rad()
-            self.pitch_retrieve_now_rad = self.adaptive.pitch_in_rad(glider)
         pitch = pitch_schedule(phase, self.pitch_deploy_now_rad, self.pitch_retrieve_now_rad)   # Figure 6.4
+        if mode == MODE_ADAPTIVE:
+            pitch = self._slew(pitch, dt)
         if phase == PHASE_REEL_OUT:
+            if mode == MODE_ADAPTIVE and st.motor_speed_radps < 0.0:
+                # still reeling in after the switch: hold the small current (no braking, no pull) so
+                # the glider's pull reverses the drum, instead of Figure 10.8's 0 V (dissipative braking)
+                v = s.motor_k_e_vs_per_rad * st.motor_speed_radps - s.motor_resistance_ohm * self.deploy_current_now_a
+                return v, self._storage(st, dt), pitch
             return self._deploy(st, self.deploy_current_now_a), self._storage(st, dt), pitch
         return self._retrieve(st, dt, self.retrieve_current_now_a), self._storage(st, dt), pitch
+
+    def _slew(self, pitch: float, dt: float) -> float:
+        """ADAPTIVE's pitch set-point is slew-limited: a step unloads the tether faster than the drum stops."""
+        step = self.settings.adaptive_pitch_rate_rad_per_s * dt
+        last = self.demand.pitch_setpoint_rad if self._pitch_base is None else self._pitch_base
+        self._pitch_base = None
+        return min(last + step, max(last - step, pitch))
 
     def _deploy(self, st: StateEstimate, current_mag_a: float) -> float:
         s = self.settings

@@ -38,12 +38,12 @@ class ControllerSettings:
     retrieve_kp_v_per_a: float = _f(0.05, 'retrieve current PI proportional gain, V/A', 0.0, 10.0)
     retrieve_ki_v_per_as: float = _f(1.0, 'retrieve current PI integral gain, V/(A*s)', 0.0, 100.0)
     # relay and pitch schedule (Chapter 6, Figures 6.1-6.4)
-    cable_min_m: float = _f(200.0, 'relay: switch to reel-out at this cable length, m', 1.0, 2000.0)
-    cable_max_m: float = _f(300.0, 'relay: switch to reel-in at this cable length, m', 1.0, 2000.0)
+    cable_min_m: float = _f(80.0, 'relay: switch to reel-out at this cable length, m', 1.0, 2000.0)
+    cable_max_m: float = _f(160.0, 'relay: switch to reel-in at this cable length, m', 1.0, 2000.0)
     pitch_deploy_rad: float = _f(20 * DEG, 'pitch set-point while reeling out, rad', -0.5, 0.6)
     pitch_retrieve_rad: float = _f(1 * DEG, 'pitch set-point while reeling in, rad', -0.5, 0.6)
     # hard limits, every mode
-    cable_hard_min_m: float = _f(100.0, 'hard minimum cable length: no reel-in below, m', 0.0, 2000.0)
+    cable_hard_min_m: float = _f(10.0, 'hard minimum cable length: no reel-in below, m', 0.0, 2000.0)
     cable_hard_max_m: float = _f(450.0, 'hard maximum cable length: no pay-out above, m', 1.0, 2000.0)
     main_current_peak_a: float = _f(29.0, 'main drive peak current limit, A', 1.0, 60.0)
     main_current_cont_a: float = _f(12.5, 'main drive continuous (rms, I^2 t) current limit, A', 1.0, 60.0)
@@ -54,11 +54,11 @@ class ControllerSettings:
     storage_voltage_max_v: float = _f(12.0, 'storage drive voltage limit outside launch, V', 0.0, 24.0)
     storage_overdrive_v: float = _f(24.0, 'storage drive voltage limit during launch (overdrive), V', 0.0, 48.0)
     # safe reactions
-    estimate_timeout_s: float = _f(0.3, '/winch/state older than this is stale: FAULT, s', 0.02, 10.0)
+    estimate_timeout_s: float = _f(0.5, '/winch/state older than this is stale: FAULT, s', 0.02, 10.0)
     glider_timeout_s: float = _f(3.0, '/glider/state older than this counts as a lost link, s', 0.1, 60.0)
     ground_altitude_m: float = _f(2.0, 'glider below this height above the winch is on the ground, m',
                                   0.0, 100.0)
-    launch_max_cable_m: float = _f(150.0, 'LAUNCH refused with more cable paid out than this, m', 0.0, 2000.0)
+    launch_max_cable_m: float = _f(60.0, 'LAUNCH refused with more cable paid out than this, m', 0.0, 2000.0)
     require_autopilot: bool = field(default=True, metadata={
         'description': 'refuse flying modes without a live autopilot link (false: field day 1, no autopilot)'})
     # winch model used by the laws (thesis Table 5.2 / 6.3, eq 9.4)
@@ -68,19 +68,29 @@ class ControllerSettings:
     gear_ratio: float = _f(48.0 / 14.0, 'main drive gear ratio GR (motor revs per capstan rev)', 0.5, 20.0)
     capstan_radius_m: float = _f(0.021, 'capstan radius CR, m', 0.005, 0.2)
     # ADAPTIVE
-    adaptive_speed_ratio: float = _f(0.33, 'ADAPTIVE reel-out speed / wind along the tether', 0.05, 0.9)
-    adaptive_speed_kp_a_per_mps: float = _f(4.0, 'ADAPTIVE reel-out speed loop gain, A per m/s', 0.0, 100.0)
-    adaptive_speed_ki_a_per_m: float = _f(2.0, 'ADAPTIVE reel-out speed loop integral gain, A per m', 0.0, 100.0)
-    adaptive_min_deploy_current_a: float = _f(5.0, 'ADAPTIVE lowest reel-out current, A', 0.0, 40.0)
-    adaptive_pitch_deploy_rad: float = _f(20 * DEG, 'ADAPTIVE reel-out pitch at 22 m/s, rad', -0.5, 0.6)
+    adaptive_tension_per_speed2: float = _f(9.0, 'ADAPTIVE reel-out law T = c*v^2: c, N*s^2/m^2', 0.1, 100.0)
+    adaptive_min_current_a: float = _f(2.0, 'ADAPTIVE lowest main current magnitude, A', 0.0, 40.0)
+    adaptive_reel_in_speed_mps: float = _f(4.5, 'ADAPTIVE reel-in speed target, m/s', 0.1, 20.0)
+    adaptive_reel_in_current_max_a: float = _f(10.0, 'ADAPTIVE highest reel-in current, A', 0.0, 40.0)
+    adaptive_speed_kp_a_per_mps: float = _f(3.0, 'ADAPTIVE reel-in speed loop gain, A per m/s', 0.0, 100.0)
+    adaptive_speed_ki_a_per_m: float = _f(3.0, 'ADAPTIVE reel-in speed loop integral gain, A per m', 0.0, 100.0)
+    adaptive_pitch_deploy_rad: float = _f(27 * DEG, 'ADAPTIVE reel-out pitch at 22 m/s, rad (alpha stays below '
+                                          'the aero model\'s 17 deg)', -0.5, 0.6)
     adaptive_pitch_deploy_slope_rad_per_mps: float = _f(0.0, 'ADAPTIVE reel-out pitch change per m/s of wind',
                                                         -0.2, 0.2)
-    adaptive_pitch_retrieve_rad: float = _f(-3 * DEG, 'ADAPTIVE reel-in pitch at 22 m/s, rad', -0.5, 0.6)
-    adaptive_pitch_retrieve_slope_rad_per_mps: float = _f(-0.67 * DEG,
-                                                          'ADAPTIVE reel-in pitch change per m/s of wind',
-                                                          -0.2, 0.2)
+    adaptive_pitch_retrieve_rad: float = _f(-3 * DEG, 'ADAPTIVE first reel-in pitch (then trimmed), rad',
+                                            -0.5, 0.6)
+    adaptive_pitch_gain_rad_per_ns: float = _f(0.0005, 'ADAPTIVE reel-in pitch trim per N of tension error '
+                                               'per s, rad/(N*s)', 0.0, 0.1)
+    adaptive_retrieve_tension_n: float = _f(12.0, 'ADAPTIVE reel-in tension target of the pitch trim, N',
+                                            0.0, 500.0)
+    adaptive_pitch_rate_rad_per_s: float = _f(1.0, 'ADAPTIVE pitch set-point slew rate limit, rad/s '
+                                              '(a step from 20 deg down drops the tether slack)', 0.01, 10.0)
+    adaptive_brake_speed_mps: float = _f(-0.5, 'ADAPTIVE reel-in starts at the peak current (through zero speed) '
+                                         'until the cable speed is below this, m/s (+ pay-out)', -5.0, 10.0)
+    adaptive_speed_lead_s: float = _f(0.0, 'ADAPTIVE: speed estimate extrapolated by its acceleration this '
+                                      'far ahead (the estimator delay), s', 0.0, 1.0)
     adaptive_pitch_min_rad: float = _f(-10 * DEG, 'ADAPTIVE lowest pitch set-point, rad', -0.5, 0.6)
-    adaptive_retrieve_tension_n: float = _f(15.0, 'ADAPTIVE reel-in tension target, N', 0.0, 500.0)
     adaptive_min_altitude_m: float = _f(25.0, 'ADAPTIVE: below this height the reel-in pitch is raised, m',
                                         0.0, 500.0)
     adaptive_wind_default_mps: float = _f(22.0, 'ADAPTIVE wind assumed until estimated, m/s', 0.0, 60.0)
@@ -124,10 +134,16 @@ def param_specs() -> List[ParamSpec]:
     return specs
 
 
+# the names the scenario files use (src/kite_sim/scenarios/*.yaml) for the same settings
+ALIASES = {'deploy_pitch_deg': 'pitch_deploy_deg', 'retrieve_pitch_deg': 'pitch_retrieve_deg',
+           'launch_pitch_deg': 'pitch_launch_deg', 'min_cable_m': 'cable_min_m', 'max_cable_m': 'cable_max_m'}
+
+
 def _normalise(values: Mapping[str, Any]) -> Dict[str, Any]:
     known = {f.name: f for f in fields(ControllerSettings)}
     out: Dict[str, Any] = {}
     for key, value in values.items():
+        key = ALIASES.get(key, key)
         name = key
         if key.endswith('_deg') and key[:-4] + '_rad' in known:
             name, value = key[:-4] + '_rad', float(value) * DEG
