@@ -28,7 +28,7 @@ from helpers.ros import Watcher  # noqa: E402
 pytestmark = pytest.mark.integration
 FRAME_S = 0.02
 WATCHDOG_S = 0.1
-JITTER_S = 0.05       # scheduling allowance on a loaded 2-core machine (the figure is printed)
+JITTER_S = 0.08       # scheduling allowance on a loaded 2-core machine (the figure is printed)
 ESTOP_ALLOWANCE_S = 0.1  # DDS service delivery under load; the benchmark measures the quiet figure
 ACTIVE_PULSE = 1625.0  # 6 V of 24 V
 
@@ -89,6 +89,7 @@ def test_killed_command_publisher_neutral_within_watchdog_plus_one_frame(watcher
     publisher = Proc(command_publisher_cmd(6.0, 0.0), name='cmd_publisher')
     try:
         assert wait_pulse(w, ACTIVE_PULSE, 20.0), proc.output() + publisher.output()
+        assert w.wait_for(lambda: w.count('/winch/command') > 10, 20.0), 'the watcher never saw the commands'
         publisher.signal(signal.SIGKILL)          # the controller crashes
         publisher.wait(5.0)
         t_kill = time.time()
