@@ -169,7 +169,12 @@ def main() -> int:
         'steps_at_load_start': int(start['steps_scheduled']),
         'node_scheduling': load.diag.get('scheduling') if load.diag else None,
         'sim_behind_wall_s_at_end': float(load.diag.get('sim_behind_wall_s', 'nan')) if load.diag else None,
-        'received_per_s': {k: round(v / elapsed, 1) for k, v in counts.items()},
+        'published_per_s': {k: round((float(load.diag[key]) - float(start[key])) / elapsed, 1)
+                            for k, key in (('encoder', 'encoder_events_published'), ('analog', 'analog_published'),
+                                           ('truth', 'truth_published'))} if load.diag else None,
+        'mavlink_sent_per_s': round((float(load.diag['mavlink_sent']) - float(start['mavlink_sent'])) / elapsed, 1)
+        if load.diag else None,
+        'received_by_load_per_s': {k: round(v / elapsed, 1) for k, v in counts.items()},
         'node_exit_code': rc,
         'machine': f'{os.cpu_count()} cores, load average at end {os.getloadavg()[0]:.2f}',
     }

@@ -6,9 +6,11 @@ import time
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from mavlink_peer import Gcs, free_udp_port, mavlink
+from rclpy.qos import QoSProfile
 from std_srvs.srv import Trigger
 
 from kite_common.qos import STREAM
+from kite_common.timeutil import stamp_to_s
 from kite_interfaces.msg import HwAnalog, HwEncoder, HwServo, SimTruth
 from kite_interfaces.srv import SimFault
 
@@ -18,6 +20,22 @@ from helpers.ros import Watcher
 pytestmark = pytest.mark.integration
 EVENT_RELEASED = SimTruth.EVENT_RELEASED
 START_S = 40.0  # generous: the machine is shared
+
+
+def fresh(watcher: Watcher, topic: str, timeout_s: float, where=lambda m: True):
+    """The first message on topic arriving after this call that satisfies `where` (None at the deadline).
+
+    Only new messages count (an old one may satisfy `where` too), and each is looked at once."""
+    cursor = [watcher.count(topic)]
+    found = []
+
+    def pred():
+        with watcher._lock:
+            new = watcher.messages[topic][cursor[0]:]
+        cursor[0] += len(new)
+        found.extend(m for m in new if where(m))
+        return bool(found)
+    return found[0] if watcher.wait_for(pred, timeout_s) else None
 
 
 class ServoFeed:
@@ -48,12 +66,14 @@ def sim():
     proc = start_node('kite_sim', 'sim', '-p', f'mavlink_url:=udpout:127.0.0.1:{port}', '-p', 'start_airborne:=true',
                       '-p', 'telemetry_rate_hz:=5.0')
     watcher = Watcher('sim_node_test')
+    # a deep reader queue: on a loaded machine the watcher's Python thread may lag the DDS thread
+    deep = QoSProfile(depth=2000, reliability=STREAM.reliability, durability=STREAM.durability)
     for msg_type, topic in ((SimTruth, '/sim/truth'), (HwEncoder, '/hw/encoder'), (HwAnalog, '/hw/analog')):
-        watcher.subscribe(msg_type, topic, STREAM, keep=20000)
+        watcher.subscribe(msg_type, topic, deep)
     watcher.subscribe(DiagnosticArray, '/diagnostics')
     feed = ServoFeed(watcher)
     try:
-        assert watcher.wait_for_message('/sim/truth', START_S) is not None, proc.output()
+        assert fresh(watcher, '/sim/truth', START_S) is not None, proc.output()
         yield proc, watcher, gcs, feed
     finally:
         feed.close()
@@ -64,9 +84,9 @@ def sim():
 
 
 def reset(watcher):
-    res = watcher.call(Trigger, '/sim/reset', Trigger.Request(), 10.0)
+    res = watcher.call(Trigger, '/sim/reset', Trigger.Request(), 20.0)
     assert res.success, res.message
-    assert watcher.wait_for_message('/sim/truth', 10.0, where=lambda m: m.sim_time_s < 1.0 and not m.events
+    assert fresh(watcher, '/sim/truth', 20.0, where=lambda m: m.sim_time_s < 1.0 and not m.events
                                     & EVENT_RELEASED) is not None
 
 
@@ -77,7 +97,7 @@ def test_heartbeat_and_telemetry_decoded(sim):
     assert (hb.type, hb.autopilot, hb.get_srcSystem(), hb.get_srcComponent()) == (
         mavlink.MAV_TYPE_FIXED_WING, mavlink.MAV_AUTOPILOT_GENERIC, 1, 1)
     for kind in ('ATTITUDE', 'VFR_HUD', 'GLOBAL_POSITION_INT', 'SYS_STATUS'):
-        assert gcs.wait_for(kind, 5.0) is not None, kind
+        assert gcs.wait_for(kind, 15.0) is not None, kind
     gcs.messages.clear()
     t0 = time.monotonic()
     gcs.wait_for('NEVER', 3.0)
@@ -102,7 +122,7 @@ def test_pitch_setpoint_changes_the_glider_pitch(sim):
         if time.monotonic() - state.get('sent', 0.0) > 0.1:
             gcs.send_pitch(target)
             state['sent'] = time.monotonic()
-    got = watcher.wait_for_message('/sim/truth', 20.0, where=lambda m: abs(m.pitch_setpoint_rad - target) < 1e-6
+    got = fresh(watcher, '/sim/truth', 20.0, where=lambda m: abs(m.pitch_setpoint_rad - target) < 1e-6
                                    ) if gcs.wait_for('NEVER', 1.0, step=stream) is None else None
     assert got is not None, 'the set-point never reached the autopilot'
 
@@ -111,7 +131,7 @@ def test_pitch_setpoint_changes_the_glider_pitch(sim):
         now = watcher.last('/sim/truth')
         return abs(now.pitch_rad - start.pitch_rad) >= 0.5 * abs(target - start.pitch_rad)
     assert watcher.wait_for(moved, 20.0), (start.pitch_rad, target, watcher.last('/sim/truth').pitch_rad)
-    att = gcs.wait_for('ATTITUDE', 5.0, step=stream)
+    att = gcs.wait_for('ATTITUDE', 15.0, step=stream)
     assert abs(att.pitch - start.pitch_rad) > 0.25 * abs(target - start.pitch_rad)
 
 
@@ -127,28 +147,32 @@ def test_release_is_acknowledged_and_truth_shows_it(sim):
     ack = gcs.wait_for('COMMAND_ACK', 10.0)
     assert ack is not None and ack.command == mavlink.MAV_CMD_DO_SET_SERVO
     assert ack.result == mavlink.MAV_RESULT_ACCEPTED
-    assert watcher.wait_for_message('/sim/truth', 5.0, where=lambda m: m.events & EVENT_RELEASED) is not None
+    assert fresh(watcher, '/sim/truth', 15.0, where=lambda m: m.events & EVENT_RELEASED) is not None
     reset(watcher)  # a reset restarts the scenario: the tether is whole again
 
 
 def test_seam_encoder_events_analog_rate_and_pulses_in_truth(sim):
     _, watcher, _, feed = sim
     reset(watcher)
+    after_reset = time.time()  # the node stamps with the system clock of this machine
     feed.main_us, feed.storage_us, feed.engaged, feed.running = 1700.0, 1400.0, True, True
-    seen = watcher.wait_for_message('/sim/truth', 10.0, where=lambda m: m.pulses_engaged and m.main_pulse_us == 1700.0
+    seen = fresh(watcher, '/sim/truth', 20.0, where=lambda m: m.pulses_engaged and m.main_pulse_us == 1700.0
                                     and m.storage_pulse_us == 1400.0 and m.pulse_age_s < 0.1)
     assert seen is not None
     # 1700 us is +40 % of the battery: the Sabertooth applies it to the main motor
-    driven = watcher.wait_for_message('/sim/truth', 5.0, where=lambda m: m.main_voltage_v > 0.3 * m.battery_voltage_v)
+    driven = fresh(watcher, '/sim/truth', 15.0, where=lambda m: m.main_voltage_v > 0.3 * m.battery_voltage_v)
     assert driven is not None, watcher.last('/sim/truth')
-    n_enc0, n_an0, t0 = watcher.count('/hw/encoder'), watcher.count('/hw/analog'), time.monotonic()
-    assert watcher.wait_for(lambda: watcher.count('/hw/encoder') - n_enc0 >= 100, 20.0)
-    watcher.wait_for(lambda: time.monotonic() - t0 > 3.0, 5.0)
+    n_enc0, n_an0 = watcher.count('/hw/encoder'), watcher.count('/hw/analog')
+    first_analog = fresh(watcher, '/hw/analog', 15.0, where=lambda m: stamp_to_s(m.header.stamp) > after_reset)
+    assert first_analog is not None
+    # a measurement window: 100 encoder events and 3 s of analog readings, by their own stamps
+    assert watcher.wait_for(lambda: watcher.count('/hw/encoder') - n_enc0 >= 100 and stamp_to_s(
+        watcher.last('/hw/analog').header.stamp) - stamp_to_s(first_analog.header.stamp) >= 3.0, 20.0)
     with watcher._lock:
-        analog = list(watcher.messages['/hw/analog'][n_an0:])
-        enc = list(watcher.messages['/hw/encoder'][n_enc0:])
-    span = (analog[-1].header.stamp.sec + analog[-1].header.stamp.nanosec * 1e-9) - (
-        analog[0].header.stamp.sec + analog[0].header.stamp.nanosec * 1e-9)
+        analog = [m for m in watcher.messages['/hw/analog'][n_an0:] if stamp_to_s(m.header.stamp) > after_reset]
+        enc = [m for m in watcher.messages['/hw/encoder'][n_enc0:] if stamp_to_s(m.header.stamp) > after_reset]
+    assert len(enc) >= 50 and len(analog) >= 100, (len(enc), len(analog))
+    span = stamp_to_s(analog[-1].header.stamp) - stamp_to_s(analog[0].header.stamp)
     rate = (len(analog) - 1) / span
     assert 0.7 * 125.0 <= rate <= 1.05 * 125.0, rate
     for a, b in zip(enc, enc[1:], strict=False):
@@ -158,14 +182,14 @@ def test_seam_encoder_events_analog_rate_and_pulses_in_truth(sim):
     # the pulses drive the motor: positive pulse, pay-out, counts go up
     assert enc[-1].position > enc[0].position
     feed.main_us = 1600.0
-    assert watcher.wait_for_message('/sim/truth', 5.0, where=lambda m: m.main_pulse_us == 1600.0) is not None
+    assert fresh(watcher, '/sim/truth', 15.0, where=lambda m: m.main_pulse_us == 1600.0) is not None
     # no pulses: the Sabertooth stops driving, truth says so
     feed.engaged = False
-    assert watcher.wait_for_message('/sim/truth', 5.0, where=lambda m: not m.pulses_engaged
+    assert fresh(watcher, '/sim/truth', 15.0, where=lambda m: not m.pulses_engaged
                                     and abs(m.main_voltage_v) < 0.5) is not None
     feed.engaged = True
     feed.running = False
-    assert watcher.wait_for_message('/sim/truth', 5.0, where=lambda m: m.pulse_age_s > 0.2
+    assert fresh(watcher, '/sim/truth', 15.0, where=lambda m: m.pulse_age_s > 0.2
                                     and abs(m.main_voltage_v) < 0.5) is not None
 
 
@@ -177,7 +201,7 @@ def test_fault_injection_link_loss_and_refusals(sim):
     res = watcher.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=SimFault.Request.FAULT_LINK_LOSS,
                                                                        active=True), 10.0)
     assert res.success and res.active_faults & SimFault.Request.FAULT_LINK_LOSS, res.message
-    assert watcher.wait_for_message('/sim/truth', 5.0, where=lambda m: m.active_faults & 8) is not None
+    assert fresh(watcher, '/sim/truth', 15.0, where=lambda m: m.active_faults & 8) is not None
     gcs.wait_for('NEVER', 0.5)  # what was on its way
     gcs.messages.clear()
     gcs.send_servo(9)
@@ -186,7 +210,7 @@ def test_fault_injection_link_loss_and_refusals(sim):
     res = watcher.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=SimFault.Request.FAULT_LINK_LOSS,
                                                                        active=False), 10.0)
     assert res.success and not res.active_faults & 8
-    assert gcs.wait_for('HEARTBEAT', 5.0) is not None
+    assert gcs.wait_for('HEARTBEAT', 15.0) is not None
 
 
 def test_diagnostics_report_the_step_schedule(sim):
@@ -195,7 +219,7 @@ def test_diagnostics_report_the_step_schedule(sim):
     def ours(arr):
         return any(s.name.endswith('sim') and any(kv.key == 'steps_on_schedule' for kv in s.values)
                    for s in arr.status)
-    msg = watcher.wait_for_message('/diagnostics', 5.0, where=ours)
+    msg = fresh(watcher, '/diagnostics', 15.0, where=ours)
     assert msg is not None
     values = {kv.key: kv.value for s in msg.status if s.name.endswith('sim') for kv in s.values}
     assert int(values['steps_scheduled']) > 100
