@@ -226,3 +226,19 @@ def test_diagnostics_report_the_step_schedule(sim):
     assert int(values['steps_on_schedule']) + int(values['steps_late']) + int(values['steps_missed']) == \
         int(values['steps_scheduled'])
 
+
+
+def test_every_fault_bit_reaches_the_plant_and_clears(sim):
+    _, watcher, _, _ = sim
+    reset(watcher)
+    bits = [1 << i for i in range(8)]
+    for bit in bits:
+        res = watcher.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=bit, active=True, value=0.0,
+                                                                           duration_s=0.0), 20.0)
+        assert res.success and res.active_faults & bit, (bit, res.message)
+    assert fresh(watcher, '/sim/truth', 15.0, where=lambda m: m.active_faults == sum(bits)) is not None
+    for bit in bits:
+        res = watcher.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=bit, active=False), 20.0)
+        assert res.success and not res.active_faults & bit, (bit, res.message)
+    assert fresh(watcher, '/sim/truth', 15.0, where=lambda m: m.active_faults == 0) is not None
+    reset(watcher)  # the cable break detached the tether
