@@ -12,8 +12,8 @@ Measurements:
   - optionally V_applied - R i = K_e omega (eq 3.24, quasi-static: L/R ~ 2 ms), a speed measurement that
     is independent of the encoder and anchors the speed when the encoder is still.
 The discretisation is exact for the linear model over each (irregular) step; updates are in Joseph form
-and the covariance is re-symmetrised, so it stays symmetric positive definite. Plain floats, no random
-numbers and no clock: the same samples give the same estimates bit for bit.
+and only the upper triangle of the covariance is computed (then mirrored), so it stays symmetric positive
+definite. Plain floats, no random numbers and no clock: the same samples give the same estimates bit for bit.
 """
 from __future__ import annotations
 
@@ -40,6 +40,10 @@ KALMAN_SPECS = [
     ParamSpec('tension_walk_n_per_sqrts', 300.0, 'random walk of the tension (density), N/sqrt(s)', 0.01, 1e5),
     ParamSpec('voltage_noise_v', 1.0, 'mismatch of V - R*i - K_e*omega (1 sigma); 0 = do not use voltage, V',
               0.0, 100.0),
+    ParamSpec('current_range_a', 37.0, 'a current at or beyond this is the sensor saturated (1122: +-37.9 A), A',
+              1.0, 1000.0),
+    ParamSpec('voltage_max_current_a', 24.0, 'use the voltage only below this main current (the Sabertooth '
+              'trims the voltage when it limits the current), A', 0.0, 1000.0),
     ParamSpec('gate_sigma', 6.0, 'reject a measurement whose innovation exceeds this many sigma', 2.0, 1000.0),
     ParamSpec('max_late_s', 0.25, 'drop encoder events older than this relative to the sample time, s', 0.0, 10.0),
     ParamSpec('reset_gap_s', 1.0, 're-initialise after a gap between samples longer than this, s', 0.01, 3600.0),
@@ -50,6 +54,7 @@ KALMAN_SPECS = [
               0.01, 1e4),
 ]
 
+SATURATED_SIGMA_A = 15.0       # uncertainty of a current beyond the sensor's range (up to the Sabertooth's 50 A)
 REINIT_AFTER_REJECTS = 5       # consecutive rejected encoder events: the count jumped, start again from it
 HOLD_S = 0.03                  # no new encoder event for this long: run the filter up to the sample time
 CLOCK_LEAK_S_PER_S = 1e-4      # the device-to-receive clock offset may rise this fast (100 ppm clock drift);
@@ -64,14 +69,6 @@ def _ab(a: Mat, b: Mat) -> Mat:
     return [[a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j] for j in range(3)] for i in range(3)]
 
 
-def _abt(a: Mat, b: Mat) -> Mat:
-    """a @ b.T"""
-    return [[a[i][0] * b[j][0] + a[i][1] * b[j][1] + a[i][2] * b[j][2] for j in range(3)] for i in range(3)]
-
-
-def _sym(p: Mat) -> Mat:
-    """Exactly symmetric: the mean of p and its transpose (rounding would otherwise break the symmetry)."""
-    return [[p[i][j] if i == j else 0.5 * (p[i][j] + p[j][i]) for j in range(3)] for i in range(3)]
 
 
 def _f12(a: float, dt: float) -> Tuple[float, float]:
@@ -86,7 +83,8 @@ class KalmanEstimator:
     name = 'kalman'
 
     def __init__(self, winch: WinchParams = THESIS_WINCH, encoder_noise_counts: float = 0.5,
-                 current_noise_a: float = 0.3, torque_noise_nm_sqrts: float = 0.02,
+                 current_noise_a: float = 0.3, current_range_a: float = 37.0,
+                 voltage_max_current_a: float = 24.0, torque_noise_nm_sqrts: float = 0.02,
                  tension_walk_n_per_sqrts: float = 300.0, voltage_noise_v: float = 1.0, gate_sigma: float = 6.0,
                  max_late_s: float = 0.25, reset_gap_s: float = 1.0, current_tau_s: float = 0.02,
                  battery_tau_s: float = 0.5, storage_coupled: bool = True, valid_speed_sigma_radps: float = 20.0):
@@ -99,7 +97,9 @@ class KalmanEstimator:
         self._c = 1.0 / (self._k * self._J)  # rad/s^2 per N of tension
         # encoder: uniform quantisation (q^2/12) plus extra noise
         self._r_enc = COUNT_RAD ** 2 / 12.0 + (encoder_noise_counts * COUNT_RAD) ** 2
-        self._sigma_i = current_noise_a
+        self._sigma_i = self._input_sigma_a = current_noise_a
+        self._current_range_a = current_range_a
+        self._voltage_max_current_a = voltage_max_current_a
         self._q_w = (torque_noise_nm_sqrts / self._J) ** 2
         self._q_t = tension_walk_n_per_sqrts ** 2
         self._use_voltage = voltage_noise_v > 0.0
@@ -128,7 +128,8 @@ class KalmanEstimator:
         self._rejects = 0
         self._dropped_in_row = 0
         self.stats = {'encoder_updates': 0, 'encoder_repeats': 0, 'encoder_late': 0, 'encoder_dropped_late': 0,
-                      'encoder_rejected': 0, 'voltage_updates': 0, 'voltage_rejected': 0, 'reinits': 0}
+                      'encoder_rejected': 0, 'voltage_updates': 0, 'voltage_rejected': 0, 'reinits': 0,
+                      'current_saturated': 0}
         for f in (self._main_i, self._storage_i, self._battery):
             f.reset()
         self._energy.reset()
@@ -158,7 +159,7 @@ class KalmanEstimator:
         c, qw, qt = self._c, self._q_w, self._q_t
         d2, d3 = dt * dt, dt * dt * dt
         d4, d5 = d3 * dt, d3 * d2
-        qi = (self._sigma_i ** 2) * (self._kt ** 2 + self._kst ** 2) / (self._J * self._J)
+        qi = (self._input_sigma_a ** 2) * (self._kt ** 2 + self._kst ** 2) / (self._J * self._J)
         g0, g1 = gamma[0], gamma[1]   # current sensor noise of both drives, held over the step
         q00 = qw * d3 / 3.0 + qt * c * c * d5 / 20.0 + qi * g0 * g0
         q01 = qw * d2 / 2.0 + qt * c * c * d4 / 8.0 + qi * g0 * g1
@@ -169,11 +170,24 @@ class KalmanEstimator:
     def _predict(self, dt: float, torque_nm: float) -> None:
         phi, gamma = self._transition(dt)
         u = torque_nm / self._J
-        x = self._x
-        self._x = [phi[i][0] * x[0] + phi[i][1] * x[1] + phi[i][2] * x[2] + gamma[i] * u for i in range(3)]
+        x0, x1, x2 = self._x
+        a01, a02, a11, a12 = phi[0][1], phi[0][2], phi[1][1], phi[1][2]
+        self._x = [x0 + a01 * x1 + a02 * x2 + gamma[0] * u, a11 * x1 + a12 * x2 + gamma[1] * u, x2]
+        # Phi P Phi^T + Q, written out for Phi = [[1, a01, a02], [0, a11, a12], [0, 0, 1]] (upper triangle)
+        (p00, p01, p02), (_, p11, p12), (_, _, p22) = self._P
+        m00 = p00 + a01 * p01 + a02 * p02
+        m01 = p01 + a01 * p11 + a02 * p12
+        m02 = p02 + a01 * p12 + a02 * p22
+        m11 = a11 * p11 + a12 * p12
+        m12 = a11 * p12 + a12 * p22
         q = self._process_noise(dt, gamma)
-        p = _abt(_ab(phi, self._P), phi)
-        self._P = _sym([[p[i][j] + q[i][j] for j in range(3)] for i in range(3)])
+        n00 = m00 + a01 * m01 + a02 * m02 + q[0][0]
+        n01 = a11 * m01 + a12 * m02 + q[0][1]
+        n02 = m02 + q[0][2]
+        n11 = a11 * m11 + a12 * m12 + q[1][1]
+        n12 = m12 + q[1][2]
+        n22 = p22 + q[2][2]
+        self._P = [[n00, n01, n02], [n01, n11, n12], [n02, n12, n22]]
 
     def _update(self, z: float, h: List[float], z_pred: float, r: float) -> bool:
         """Scalar update in Joseph form; False (and no change) if the innovation fails the gate."""
@@ -185,9 +199,17 @@ class KalmanEstimator:
             return False
         gain = [v / s for v in ph]
         self._x = [self._x[i] + gain[i] * nu for i in range(3)]
+        # Joseph form (I - K h) P (I - K h)^T + K r K^T: a congruence, so rounding cannot make it indefinite;
+        # the upper triangle is computed and mirrored, so it is exactly symmetric
         a = [[(1.0 if i == j else 0.0) - gain[i] * h[j] for j in range(3)] for i in range(3)]
-        apa = _abt(_ab(a, p), a)
-        self._P = _sym([[apa[i][j] + r * gain[i] * gain[j] for j in range(3)] for i in range(3)])
+        m = _ab(a, p)
+        out = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+        for i in range(3):
+            mi, gi = m[i], gain[i]
+            for j in range(i, 3):
+                aj = a[j]
+                out[i][j] = out[j][i] = mi[0] * aj[0] + mi[1] * aj[1] + mi[2] * aj[2] + r * gi * gain[j]
+        self._P = out
         return True
 
     def _h_dot_x(self, h: List[float]) -> float:
@@ -289,6 +311,11 @@ class KalmanEstimator:
     def update(self, s: SensorSample) -> StateEstimate:
         dt = None if self._t_sample is None else s.t_s - self._t_sample
         u = self.model.drive_torque(s.main_current_a, s.storage_current_a)
+        saturated = max(abs(s.main_current_a), abs(s.storage_current_a)) >= self._current_range_a
+        # a saturated sensor only says the current is beyond its range: the torque input is then uncertain
+        self._input_sigma_a = SATURATED_SIGMA_A if saturated else self._sigma_i
+        if saturated:
+            self.stats['current_saturated'] += 1
         if self._x is None or (dt is not None and dt > self._reset_gap_s):
             if self._x is not None:
                 self.stats['reinits'] += 1
@@ -299,7 +326,7 @@ class KalmanEstimator:
             new_event = self._encoder(s, u)
             if not new_event and self._device_time(s) - self._t > HOLD_S:
                 self._advance(self._device_time(s), u)   # the encoder is silent (standing still, dropped out)
-            if self._use_voltage:
+            if self._use_voltage and abs(s.main_current_a) < self._voltage_max_current_a:
                 self._voltage(s, u)
         if dt is None or dt >= 0.0:
             self._t_sample = s.t_s
