@@ -240,3 +240,15 @@ def test_geometry_helpers():
     assert pitch_from_quaternion(*q) == pytest.approx(0.3)
     lat, lon, alt = ned_to_geodetic(0.0, 0.0, -10.0, 10.0, 20.0, 5.0)
     assert (lat, lon, alt) == (10.0, 20.0, 15.0)
+
+
+def test_a_transport_error_is_counted_not_raised():
+    class Broken:
+        def recv(self, n=None):
+            raise ConnectionResetError(104, 'Connection reset by peer')
+
+        def write(self, buf):
+            pass
+    emu = MavlinkEmulator(FakePlant(), Broken(), Clock())
+    emu.poll(1000.0)
+    assert emu.counters.transport_errors == 1 and emu.counters.sent['HEARTBEAT'] == 1

@@ -65,6 +65,7 @@ class EmulatorCounters:
     not_for_us: int = 0        # addressed to another system or component
     refused_setpoints: int = 0  # SET_ATTITUDE_TARGET with an unusable quaternion or pitch
     dropped_link_loss: int = 0  # datagrams discarded while the link_loss fault is active
+    transport_errors: int = 0   # socket errors on receive
 
 
 def _xyz(v: Any) -> Tuple[float, float, float]:
@@ -144,7 +145,11 @@ class MavlinkEmulator:
 
     def _read(self, now: float) -> None:
         for _ in range(MAX_DATAGRAMS_PER_POLL):
-            data = self.transport.recv()
+            try:
+                data = self.transport.recv()
+            except OSError:  # a socket error the transport does not swallow: try again next poll
+                self.counters.transport_errors += 1
+                return
             if not data:
                 return
             if self.link_lost:
