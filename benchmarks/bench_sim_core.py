@@ -60,14 +60,17 @@ class Relay:
         return tr
 
 
-def bare_core(name: str, overrides=(), duration_s=None):
-    sc = load_scenario(name, list(overrides))
-    plant = Plant(sc)
-    plant.set_pulses(1500.0, 1500.0)
-    dur = duration_s or sc.duration_s
-    w0, c0 = time.perf_counter(), time.process_time()
-    plant.step(dur)
-    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+def bare_core(name: str, overrides=(), duration_s=None, repeat=3):
+    """Best of `repeat` runs (the machine is shared: the least-disturbed run is the core's own speed)."""
+    wall = cpu = float('inf')
+    for _ in range(repeat):
+        sc = load_scenario(name, list(overrides))
+        plant = Plant(sc)
+        plant.set_pulses(1500.0, 1500.0)
+        dur = duration_s or sc.duration_s
+        w0, c0 = time.perf_counter(), time.process_time()
+        plant.step(dur)
+        wall, cpu = min(wall, time.perf_counter() - w0), min(cpu, time.process_time() - c0)
     steps = round(dur / plant.step_s)
     return {'scenario': name, 'step_s': plant.step_s, 'sim_s': dur, 'wall_s': wall, 'cpu_s': cpu,
             'rtf_wall': dur / wall, 'rtf_cpu': dur / cpu, 'us_per_step_cpu': cpu / steps * 1e6,
@@ -135,11 +138,11 @@ def main() -> int:
         'target_rtf': 200.0,
         'baseline_bare_core': bare_core('baseline'),
         'baseline_batch_loop': batch_loop('baseline'),
-        'step_sweep_airborne': [bare_core('baseline', ['sim.start=airborne', f'sim.step_s={h}'], 120.0)
+        'step_sweep_airborne': [bare_core('baseline', ['sim.start=airborne', f'sim.step_s={h}'], 120.0, repeat=2)
                                 for h in (0.04, 0.02, 0.01)],
-        'gusty_bare_core': bare_core('gusty'),
+        'gusty_bare_core': bare_core('gusty', repeat=2),
         'full_electrical_bare_core': bare_core('baseline', ['sim.start=airborne', 'sim.motor_model=full',
-                                                            'sim.step_s=0.0002'], 5.0),
+                                                            'sim.step_s=0.0002'], 2.0, repeat=1),
         'cost': cost_breakdown(),
     }
     results['machine']['loadavg_at_end'] = os.getloadavg()

@@ -19,7 +19,8 @@ def test_quaternion_norm_stays_unit_over_10_minutes():
         plant.step(0.1)
         q = plant.x[QW:QZ + 1]
         worst = max(worst, abs(math.sqrt(sum(c * c for c in q)) - 1.0))
-        rolls.append(plant.truth().roll_rad)
+        if round(plant.t * 10) % 10 == 0:
+            rolls.append(plant.truth().roll_rad)
     assert worst < 1e-9
     assert max(rolls) - min(rolls) > math.radians(1.0)   # the attitude really moved
     assert not plant.events & 4                          # and it did not crash

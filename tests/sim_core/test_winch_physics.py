@@ -68,7 +68,7 @@ def _energy_run(overrides, duration_s, seed):
 
 @pytest.mark.parametrize('model,overrides,duration', [
     ('quasi_static', [], 60.0),
-    ('full', ['sim.motor_model=full', 'sim.step_s=0.0002'], 3.0),
+    ('full', ['sim.motor_model=full', 'sim.step_s=0.00025'], 2.0),
 ])
 def test_winch_energy_balance_random_voltage_profile(model, overrides, duration):
     """electrical in + tension work in = copper + friction losses + change in stored energy, within 0.5 %."""

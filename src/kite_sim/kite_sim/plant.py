@@ -85,6 +85,7 @@ class Plant:
         self.t = 0.0
         self.winch_locked = False
         self._aux = None
+        self._k1, self._k1_inputs = None, None
         self._ground_start(float(g['ground_length_m']))
         if raw['sim']['start'] == 'airborne':
             self.launch_airborne()
@@ -126,8 +127,12 @@ class Plant:
         """Sabertooth R/C inputs, us; (None, None): pulses stop (its timeout then stops the motors)."""
         m = check_pulse('main', main_us)
         s = check_pulse('storage', storage_us)
+        before = (self.main_ch.pulse_us, self.main_ch.lost_at_s, self.storage_ch.pulse_us, self.storage_ch.lost_at_s)
         self.main_ch.set_pulse(self.t, m)
         self.storage_ch.set_pulse(self.t, s)
+        if before != (self.main_ch.pulse_us, self.main_ch.lost_at_s, self.storage_ch.pulse_us,
+                      self.storage_ch.lost_at_s):
+            self._aux = None
         self.engaged = m is not None or s is not None
         if m is not None:
             self.main_pulse = m
@@ -139,19 +144,20 @@ class Plant:
         v = float(rad)
         if not math.isfinite(v) or abs(v) > math.radians(60):
             raise ValueError(f'pitch set-point {rad!r} rad is not in [-60, 60] deg')
-        self.pitch_sp = v
+        if v != self.pitch_sp:
+            self.pitch_sp, self._aux = v, None
 
     def set_spoiler(self, fraction: float) -> None:
         v = float(fraction)
         if not 0.0 <= v <= 1.0:
             raise ValueError(f'spoiler {fraction!r} is not in [0, 1]')
-        self.spoiler = v
+        self.spoiler, self._aux = v, None
 
     def set_flap(self, rad: float) -> None:
         v = float(rad)
         if not -0.5 <= v <= 0.5:
             raise ValueError(f'flap {rad!r} rad is not in [-0.5, 0.5]')
-        self.flap_rad = v
+        self.flap_rad, self._aux = v, None
 
     def lock_winch(self, locked: bool = True) -> None:
         """Hold the cable at its present length (a fixed tether, for tests): winch speed 0."""
@@ -175,7 +181,7 @@ class Plant:
         return was
 
     def _detach(self) -> None:
-        self.tether = DETACHED
+        self.tether, self._aux = DETACHED, None
         self.log.set(self.t, ev.EVENT_RELEASED, True)
         self.log.set(self.t, ev.EVENT_SLACK, False)
 
@@ -428,8 +434,11 @@ class Plant:
         if self._fault_until:
             self._expire_faults()
         t, f = self.t, self._deriv
-        dm, ds, lim_m, lim_s = inp = self._inputs()
-        k1, aux = f(t, self.x, *inp, True)
+        inp = self._inputs()
+        if self._aux is not None and self._k1_inputs == inp:
+            k1, aux = self._k1, self._aux      # truth() already evaluated this state with these inputs
+        else:
+            k1, aux = f(t, self.x, *inp, True)
         if self._events(aux):
             k1, aux = f(t, self.x, *inp, True)
         x = self.x
@@ -475,7 +484,9 @@ class Plant:
     # ---------------------------------------------------------------- outputs
     def _current_aux(self):
         if self._aux is None:
-            _, self._aux = self._deriv(self.t, self.x, *self._inputs(), True)
+            inp = self._inputs()
+            self._k1, self._aux = self._deriv(self.t, self.x, *inp, True)
+            self._k1_inputs = inp
         return self._aux
 
     @property

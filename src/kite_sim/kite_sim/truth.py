@@ -1,12 +1,15 @@
 """The plant's true state as one record: field names as kite_interfaces/SimTruth, plus extras for the
-autopilot emulation (rates, lat/lon/alt, ground velocity) and for tests and benchmarks."""
+autopilot emulation (rates, lat/lon/alt, ground velocity) and for tests and benchmarks.
+
+A fresh record per call (slots, not frozen: it is built at up to 125 Hz and frozen dataclasses are slow
+to build); treat it as read-only."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Tuple
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Truth:
     # -- the SimTruth fields (SI, + pay-out; positions and vectors NED relative to the winch)
     sim_time_s: float

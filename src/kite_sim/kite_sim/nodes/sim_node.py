@@ -305,7 +305,11 @@ class SimNode(Node):
         c = self.emulator.counters
         values.update({'scenario': self.p['scenario'], 'mavlink_sent': sum(c.sent.values()),
                        'mavlink_received': sum(c.received.values()), 'mavlink_bad_data': c.bad_data,
-                       'mavlink_link_lost': self.emulator.link_lost, 'cable_released': self.emulator.released})
+                       'mavlink_link_lost': self.emulator.link_lost, 'cable_released': self.emulator.released,
+                       'mavlink_refused_setpoints': c.refused_setpoints, 'mavlink_not_for_us': c.not_for_us,
+                       'mavlink_transport_errors': c.transport_errors,
+                       'pitch_setpoint_rad': 'none' if self.emulator.last_setpoint_rad is None
+                       else round(self.emulator.last_setpoint_rad, 4)})
         if self.plant is None:
             return ERROR, f'no plant running: {self.load_error}', values
         truth = self.plant.truth()
