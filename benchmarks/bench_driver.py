@@ -116,7 +116,7 @@ def bench_process():
                     break
         sensors = list(w.messages['/winch/sensors'])[n_sens0:]
         events = {m.encoder_events for m in sensors}
-        encoder_sent = (seam.position - enc0) // 20
+        encoder_sent = (seam.position - enc0) // 20       # same window: both read after the 0.1 s drain
         results['command_to_pulse'] = {
             'commands': len(sent), 'matched': len(driver_lat),
             'publish_to_frame': summary_ms(driver_lat),

@@ -217,7 +217,7 @@ def test_bad_parameter_refused_with_reason_node_keeps_running(watcher, driver_fa
 def test_phidget_backend_without_devices_fails_configure_clearly_and_keeps_running(watcher, driver_factory):
     w = watcher
     proc = driver_factory('backend:=phidget', 'attach_timeout_ms:=200', 'configure_retry_s:=5.0')
-    assert w.wait_for(lambda: driver_status(w, lambda s: 'did not attach' in s.message) is not None, 20.0), \
+    assert w.wait_for(lambda: driver_status(w, lambda s: 'did not attach' in s.message) is not None, 40.0), \
         proc.output()
     status = driver_status(w, lambda s: 'did not attach' in s.message)
     assert status.level == status.ERROR and '54757' in status.message

@@ -10,7 +10,7 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import replace
-from typing import Callable, List, Optional, Tuple
+from typing import Callable, Optional, Tuple
 
 from kite_winch_driver.backends.base import Backend
 from kite_winch_driver.safety import Outputs, Readings, Safety, SafetySettings
@@ -111,6 +111,3 @@ class DriverCore:
     def _flush_log(self) -> None:
         for line in self.safety.take_log():
             self.on_log(line)
-
-    def faults(self) -> List[str]:
-        return [self.safety.cause] if self.safety.cause else []

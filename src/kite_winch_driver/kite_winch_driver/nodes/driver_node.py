@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 from typing import Optional
 
 from rclpy.lifecycle import Node as LifecycleNode
@@ -49,7 +50,10 @@ def _backend_params():
 class WinchDriver(LifecycleNode):
     def __init__(self):
         super().__init__('winch_driver')
-        self.params = ParamTable(self, list(DRIVER_PARAMS) + _backend_params(), on_change=self._on_params)
+        # any backend registered under the entry point group is a valid choice, not only the two of ours
+        specs = [replace(p, choices=tuple(sorted(set(p.choices) | set(available())))) if p.name == 'backend' else p
+                 for p in DRIVER_PARAMS]
+        self.params = ParamTable(self, specs + _backend_params(), on_change=self._on_params)
         self.core: Optional[DriverCore] = None
         self.backend_error = ''
         self._estop_pending: Optional[str] = None
