@@ -21,6 +21,7 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 from seam import FakeSeam  # noqa: E402
 
+from kite_common.qos import STREAM  # noqa: E402
 from kite_common.timeutil import stamp_to_s  # noqa: E402
 from kite_interfaces.msg import HwServo, WinchCommand, WinchSensors  # noqa: E402
 from kite_interfaces.srv import EStop  # noqa: E402
@@ -75,8 +76,8 @@ def wait(pred, timeout):
 
 def bench_process():
     w = Watcher('bench_driver')
-    w.subscribe(HwServo, '/hw/servo', keep=200000)
-    w.subscribe(WinchSensors, '/winch/sensors', keep=200000)
+    w.subscribe(HwServo, '/hw/servo', qos=STREAM, keep=200000)        # depth 50: the bench must not drop
+    w.subscribe(WinchSensors, '/winch/sensors', qos=STREAM, keep=200000)
     seam = FakeSeam(w)
     driver = start_node('kite_winch_driver', 'winch_driver', '-p', 'pulse_slew_us_per_s:=100000.0')
     cmd = Commander(w)

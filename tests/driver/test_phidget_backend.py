@@ -197,3 +197,35 @@ def test_real_phidget22_raises_code_3_without_a_device():
     b = PhidgetBackend()
     with pytest.raises(BackendError, match=r'did not attach within 200 ms \(PhidgetException 3 \(Timed Out\)\)'):
         b.configure(settings(), Sink())
+
+
+def test_write_to_an_unattached_servo_reports_code_52_without_raising():
+    fake.world.plug_prototype()
+    b = PhidgetBackend(lib=fake)
+    sink = Sink()
+    b.configure(settings(), sink)
+    b.activate()
+    fake.world.unplug(98473)
+    sink.devices.clear()
+    b.write(1600.0, 1500.0)                          # must not raise
+    assert any(not attached and 'PhidgetException 52 (Device not Attached)' in cause
+               for _, attached, cause in sink.devices)
+    b.go_safe()                                      # never raises either
+    b.close()
+
+
+def test_fake_matches_the_real_library_error_codes():
+    """The codes the fake raises are the real library's for the same calls (no device on this machine)."""
+    real = pytest.importorskip('Phidget22.Devices.RCServo')
+    from Phidget22.PhidgetException import PhidgetException
+    for lib_servo, exc_type in ((real.RCServo(), PhidgetException), (fake.RCServo(), fake.PhidgetException)):
+        lib_servo.setDeviceSerialNumber(98473)
+        lib_servo.setChannel(3)
+        with pytest.raises(exc_type) as err:
+            lib_servo.setTargetPosition(1500.0)
+        assert err.value.code == 52 and err.value.description == 'Device not Attached'
+        with pytest.raises(exc_type) as err:
+            lib_servo.openWaitForAttachment(100)
+        assert err.value.code == 3 and err.value.description == 'Timed Out'
+        assert not lib_servo.getIsOpen()
+        lib_servo.close()
