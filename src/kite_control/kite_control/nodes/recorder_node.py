@@ -33,7 +33,28 @@ PARAMS = [
               0.05, 1.0),
     ParamSpec('discovery_period_s', 0.5, 'how often the graph is checked for new topics, s', 0.1, 10.0),
     ParamSpec('queue_depth', 1000, 'subscription queue depth per topic', 10, 100000),
+    ParamSpec('nice', -10, 'niceness of all recorder threads: a busy machine must not starve the recording '
+              '(below 0 needs CAP_SYS_NICE; refused: normal scheduling, logged)', -20, 19),
 ]
+
+
+_RENICED: set = set()
+
+
+def _renice(nice: int) -> str:
+    """Linux niceness is per thread: set it for every thread not done yet (DDS starts threads of its
+    own, some after the node is up, so this runs again at each discovery round)."""
+    try:
+        tids = {int(t) for t in os.listdir('/proc/self/task')} - _RENICED
+    except OSError:
+        tids = {0}
+    try:
+        for tid in tids:
+            os.setpriority(os.PRIO_PROCESS, tid, nice)
+            _RENICED.add(tid)
+    except OSError as exc:
+        return f'nice {nice} refused ({exc.strerror}): normal scheduling'
+    return f'nice {nice}'
 
 _REL = {'reliable': ReliabilityPolicy.RELIABLE, 'best_effort': ReliabilityPolicy.BEST_EFFORT}
 _DUR = {'transient_local': DurabilityPolicy.TRANSIENT_LOCAL, 'volatile': DurabilityPolicy.VOLATILE}
@@ -43,6 +64,26 @@ def _offered(info) -> dict:
     q = info.qos_profile
     return qos_profile_dict(history=q.history.name.lower(), depth=q.depth, reliability=q.reliability.name.lower(),
                             durability=q.durability.name.lower(), liveliness=q.liveliness.name.lower())
+
+
+class _Tap:
+    """Subscription callback of one topic. The executor hands over one message per wake-up; under
+    load that is slower than the sensor rate, so each call also drains what else is queued."""
+
+    MAX_DRAIN = 200
+
+    def __init__(self, recorder: 'Recorder', topic: str):
+        self.recorder, self.topic, self.sub = recorder, topic, None
+
+    def __call__(self, data: bytes, info) -> None:
+        self.recorder._on_message(self.topic, data, info)
+        sub = self.sub
+        for _ in range(self.MAX_DRAIN):
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, True)
+            if taken is None:
+                return
+            self.recorder._on_message(self.topic, taken[0], taken[1])
 
 
 class Recorder(Node):
@@ -63,15 +104,18 @@ class Recorder(Node):
         except BagError as exc:
             self.error = str(exc)
             self.get_logger().error(f'cannot record: {exc}')
+        self.scheduling = _renice(p['nice'])
         self.diagnostics = Diagnostics(self, self._report)
         if self.bag is not None:
             self.get_logger().info(f'recording {"all topics" if not self.wanted else ", ".join(self.wanted)} '
-                                   f'into {self.folder}')
+                                   f'into {self.folder} ({self.scheduling})')
             self.create_timer(p['discovery_period_s'], self._discover)
             self.create_timer(min(0.25, p['flush_period_s'] / 2), self._tick)
             self._discover()
 
     def _discover(self) -> None:
+        if not self.scheduling.endswith('normal scheduling'):
+            self.scheduling = _renice(self.params['nice'])
         for topic, types in self.get_topic_names_and_types():
             if topic in self.subs or topic in self.skipped or (self.wanted and topic not in self.wanted):
                 continue
@@ -92,19 +136,20 @@ class Recorder(Node):
             self.bag.create_topic(TopicInfo(topic, types[0], 'cdr', qos_yaml(offered)), msgdef)
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self.params['queue_depth'],
                              reliability=_REL[sub_qos['reliability']], durability=_DUR[sub_qos['durability']])
-            self.subs[topic] = self.create_subscription(
-                cls, topic, lambda data, topic=topic: self._on_message(topic, data), qos, raw=True)
+            tap = _Tap(self, topic)
+            self.subs[topic] = tap.sub = self.create_subscription(cls, topic, tap, qos, raw=True)
             self.get_logger().info(f'recording {topic} ({types[0]})')
 
     def _skip(self, topic: str, why: str) -> None:
         self.skipped[topic] = why
         self.get_logger().warning(f'not recording {topic}: {why}')
 
-    def _on_message(self, topic: str, data: bytes) -> None:
+    def _on_message(self, topic: str, data: bytes, info) -> None:
         if self.bag is None:
             return
+        received = info.get('received_timestamp') or time.time_ns()
         try:
-            self.bag.write(topic, data, time.time_ns())
+            self.bag.write(topic, data, received, info.get('source_timestamp') or received)
         except (OSError, BagError) as exc:  # disk full, folder gone: say so, keep the node up
             self._fail(exc)
 
@@ -127,7 +172,7 @@ class Recorder(Node):
             return ERROR, self.error or 'not recording', {'bag': self.folder}
         values = {'bag': self.folder, 'file': os.path.basename(self.bag.current.path),
                   'size_mb': f'{self.bag.size_bytes / 1e6:.3f}', 'messages': self.bag.message_count,
-                  'files': len(self.bag.finished_files) + 1, 'topics': len(self.subs)}
+                  'files': len(self.bag.finished_files) + 1, 'topics': len(self.subs), 'scheduling': self.scheduling}
         if self.skipped:
             values['skipped'] = '; '.join(f'{t}: {w}' for t, w in self.skipped.items())
             return WARN, f'recording {len(self.subs)} topics, {len(self.skipped)} skipped', values
