@@ -77,6 +77,8 @@ def test_tension_margin_keeps_a_minimum_pull_when_flying():
     v, _, flags = lim.apply(KE * 300.0, 0.0, x(omega=300.0, tension=0.0))
     assert flags == L.LIMIT_TENSION_LOW
     assert (v - KE * 300.0) / R == pytest.approx(-i_floor)
+    v, _, flags = lim.apply(KE * -300.0, 0.0, x(omega=-300.0, tension=0.0))
+    assert (v - KE * -300.0) / R == pytest.approx(-i_floor)     # winding in slack: keeps pulling
     # a stronger pull passes unchanged, and the flag clears with tension above the margin
     v, _, flags = lim.apply(-16.0, 0.0, x(omega=-300.0, tension=20.0))
     assert v == -16.0 and flags == 0

@@ -5,8 +5,8 @@ Each rule clips the main drive voltage through the steady motor equation i = (V 
 - cable at the hard maximum and paying out: strongest braking the current limit allows;
 - cable at the hard minimum and reeling in: no reel-in torque (V >= K_e*omega);
 - while flying, never less pull than the tension margin: the current stays at or below
-  -margin/(k*K_t) (eq 3.24 at steady speed), so the winch always takes up slack and the tether
-  cannot be paid out unloaded;
+  -margin/(k*K_t) (eq 3.24 at steady speed), so slack is taken up and unloaded cable is not paid
+  out (a rule that instead stopped the drum in slack left the tether slack for minutes: measured);
 - peak current, and the continuous rating as an rms (I^2 t) filter of the measured current;
 - voltage: never beyond the drive limit nor the battery voltage.
 """
@@ -70,6 +70,8 @@ class Limits:
         if x.flying:          # first: the cable-length rules below override it
             if x.tension_n < s.tension_margin_n:
                 flags |= LIMIT_TENSION_LOW
+            # never less pull than the margin's worth of current (eq 3.24 at steady speed): slack is
+            # taken up, and unloaded cable is not paid out
             i_floor = s.tension_margin_n / (s.winch_ratio_per_m * s.motor_k_t_nm_per_a)
             main_v = min(main_v, emf - s.motor_resistance_ohm * i_floor)
         if x.cable_length_m >= s.cable_hard_max_m:

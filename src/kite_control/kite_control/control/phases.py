@@ -71,6 +71,7 @@ class PhaseMachine:
         self._after_launch: Optional[int] = None
         self._arm_t: Optional[float] = None
         self._last_t: Optional[float] = None
+        self._invalid_since: Optional[float] = None
         self._pitch_base: Optional[float] = None   # ADAPTIVE's slew starts from the glider's own pitch
         self.deploy_current_now_a = settings.deploy_current_a
         self.retrieve_current_now_a = settings.retrieve_current_a
@@ -209,7 +210,14 @@ class PhaseMachine:
             self.mode_entry_t = t_s
         ctx = self._ctx = Context(t_s, state, glider, driver_faults)
         flags = 0
-        stale = state is None or t_s - state.t_s > s.estimate_timeout_s or not state.valid
+        # invalid (the estimator's own uncertainty, e.g. few encoder events near zero speed) is only
+        # a fault when it lasts: a reversing drum passes through it every cycle
+        if state is not None and not state.valid:
+            self._invalid_since = t_s if self._invalid_since is None else self._invalid_since
+        else:
+            self._invalid_since = None
+        invalid_long = self._invalid_since is not None and t_s - self._invalid_since > s.invalid_timeout_s
+        stale = state is None or t_s - state.t_s > s.estimate_timeout_s or invalid_long
         if stale:
             flags |= L.LIMIT_STALE_ESTIMATE
         faults = driver_faults & ~DRIVER_SELF_CLEARING
@@ -222,8 +230,12 @@ class PhaseMachine:
         # safe reactions, in order of severity
         if self.mode not in (MODE_STOP, MODE_FAULT):
             if stale:
-                what = 'no winch state' if state is None else (
-                    'winch state not valid' if not state.valid else f'winch state {t_s - state.t_s:.2f} s old')
+                if state is None:
+                    what = 'no winch state'
+                elif invalid_long:
+                    what = f'winch state not valid for {t_s - self._invalid_since:.1f} s'
+                else:
+                    what = f'winch state {t_s - state.t_s:.2f} s old'
                 self._fault(t_s, f'{what}: drives ramped to zero')
             elif faults:
                 self._fault(t_s, f'driver fault flags 0x{faults:x}: drives ramped to zero')
@@ -323,10 +335,10 @@ class PhaseMachine:
             pitch = self._slew(pitch, dt)
         if phase == PHASE_REEL_OUT:
             if mode == MODE_ADAPTIVE and st.motor_speed_radps < 0.0:
-                # still reeling in after the switch: hold the small current (no braking, no pull) so
-                # the glider's pull reverses the drum, instead of Figure 10.8's 0 V (dissipative braking)
-                v = s.motor_k_e_vs_per_rad * st.motor_speed_radps - s.motor_resistance_ohm * self.deploy_current_now_a
-                return v, self._storage(st, dt), pitch
+                # still reeling in after the switch: no torque (V = back emf; the tension floor adds
+                # its small pull) so the glider's pull reverses the drum, instead of Figure 10.8's
+                # 0 V, which brakes at K_e*omega/R (up to the peak) against a glider that pulls too
+                return s.motor_k_e_vs_per_rad * st.motor_speed_radps, self._storage(st, dt), pitch
             return self._deploy(st, self.deploy_current_now_a), self._storage(st, dt), pitch
         return self._retrieve(st, dt, self.retrieve_current_now_a), self._storage(st, dt), pitch
 

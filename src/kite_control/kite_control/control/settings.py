@@ -55,6 +55,7 @@ class ControllerSettings:
     storage_overdrive_v: float = _f(24.0, 'storage drive voltage limit during launch (overdrive), V', 0.0, 48.0)
     # safe reactions
     estimate_timeout_s: float = _f(0.5, '/winch/state older than this is stale: FAULT, s', 0.02, 10.0)
+    invalid_timeout_s: float = _f(2.0, '/winch/state flagged not valid for longer than this: FAULT, s', 0.0, 60.0)
     glider_timeout_s: float = _f(3.0, '/glider/state older than this counts as a lost link, s', 0.1, 60.0)
     ground_altitude_m: float = _f(2.0, 'glider below this height above the winch is on the ground, m',
                                   0.0, 100.0)
@@ -90,7 +91,7 @@ class ControllerSettings:
                                          'until the cable speed is below this, m/s (+ pay-out)', -5.0, 10.0)
     adaptive_speed_lead_s: float = _f(0.0, 'ADAPTIVE: speed estimate extrapolated by its acceleration this '
                                       'far ahead (the estimator delay), s', 0.0, 1.0)
-    adaptive_pitch_min_rad: float = _f(-10 * DEG, 'ADAPTIVE lowest pitch set-point, rad', -0.5, 0.6)
+    adaptive_pitch_min_rad: float = _f(-6 * DEG, 'ADAPTIVE lowest pitch set-point, rad', -0.5, 0.6)
     adaptive_min_altitude_m: float = _f(25.0, 'ADAPTIVE: below this height the reel-in pitch is raised, m',
                                         0.0, 500.0)
     adaptive_wind_default_mps: float = _f(22.0, 'ADAPTIVE wind assumed until estimated, m/s', 0.0, 60.0)

@@ -1,0 +1,88 @@
+"""Controller benchmark: Table 6.4 reproduced by `kite sim` (AUTO, the thesis's heuristic), and
+ADAPTIVE against AUTO at 20, 22, 25 and 28 m/s (gear 2, the thesis-6.4c settings for AUTO).
+
+Writes docs/benchmarks/controller.json. Run from the repo root with env.sh sourced:
+    python benchmarks/bench_controller.py [--duration S] [--jobs N] [--estimators lag,kalman]
+Each run is a headless kite_control.batch.run (deterministic for the scenario's seeds).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+from kite_control.batch import run
+
+THESIS_ROWS = [  # scenario, Table 6.4: mech W, elec W, efficiency
+    ('thesis-6.2', 111, 70, 0.63), ('thesis-6.4c', 130, 80, 0.62),
+    ('thesis-6.5b', 70, 37, 0.53), ('thesis-6.5e', 184, 121, 0.65)]
+WINDS = (20, 22, 25, 28)
+KEYS = ('cycles', 'mean_mech_power_w', 'mean_elec_power_w', 'efficiency', 'cycle_duration_s', 'min_tension_n',
+        'crashed', 'stalled', 'slack', 'slack_time_s', 'aero_out_of_range_s', 'max_alpha_deg', 'cable_min_m',
+        'cable_max_m', 'realtime_factor', 'final_mode', 'speed_rms_error_mps', 'tension_rms_error_n',
+        'speed_delay_s')
+
+
+def _one(job):
+    scenario, duration, overrides = job
+    t0 = time.perf_counter()
+    s = run(scenario, duration, overrides).summary
+    out = {k: s.get(k) for k in KEYS}
+    out.update(scenario=scenario, overrides=list(overrides), wall_s=time.perf_counter() - t0)
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--duration', type=float, default=300.0)
+    ap.add_argument('--jobs', type=int, default=2)
+    ap.add_argument('--estimators', default='lag,kalman')
+    ap.add_argument('--out', default='docs/benchmarks/controller.json')
+    a = ap.parse_args()
+    ests = [e for e in a.estimators.split(',') if e]
+    jobs = [(sc, a.duration, []) for sc, *_ in THESIS_ROWS]
+    for est in ests:
+        for w in WINDS:
+            for mode in ('auto', 'adaptive'):
+                jobs.append(('thesis-6.4c', a.duration, [f'wind.speed_mps={w}', f'controller.mode={mode}',
+                                                         f'estimator={est}']))
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(a.jobs) as ex:
+        results = list(ex.map(_one, jobs))
+    thesis = []
+    for (_sc, mech, elec, eff), r in zip(THESIS_ROWS, results[:len(THESIS_ROWS)], strict=True):
+        thesis.append(dict(r, thesis_mech_w=mech, thesis_elec_w=elec, thesis_efficiency=eff,
+                           elec_ratio_to_thesis=(r['mean_elec_power_w'] / elec) if elec else None))
+    sweep = []
+    rest = results[len(THESIS_ROWS):]
+    i = 0
+    for est in ests:
+        for w in WINDS:
+            auto, adaptive = rest[i], rest[i + 1]
+            i += 2
+            pa, pd = auto['mean_elec_power_w'], adaptive['mean_elec_power_w']
+            sweep.append({'estimator': est, 'wind_mps': w, 'auto': auto, 'adaptive': adaptive,
+                          'elec_ratio_adaptive_to_auto': (pd / pa) if pa and pa > 0 else None})
+    doc = {'what': 'kite sim runs of the controller: Table 6.4 rows (AUTO) and ADAPTIVE vs AUTO, gear 2',
+           'duration_s': a.duration, 'machine': f'{platform.machine()} {os.cpu_count()} cpu',
+           'wall_s': time.perf_counter() - t0, 'table_6_4': thesis, 'adaptive_vs_auto': sweep}
+    os.makedirs(os.path.dirname(a.out), exist_ok=True)
+    with open(a.out, 'w', encoding='utf-8') as f:
+        json.dump(doc, f, indent=1, default=str)
+    for r in thesis:
+        print(f"{r['scenario']}: mech {r['mean_mech_power_w']:.0f} W (thesis {r['thesis_mech_w']}), "
+              f"elec {r['mean_elec_power_w']:.0f} W (thesis {r['thesis_elec_w']}), cycles {r['cycles']}")
+    for s in sweep:
+        print(f"{s['estimator']} {s['wind_mps']} m/s: AUTO {s['auto']['mean_elec_power_w']:.0f} W, ADAPTIVE "
+              f"{s['adaptive']['mean_elec_power_w']:.0f} W, ratio {s['elec_ratio_adaptive_to_auto']}, "
+              f"adaptive crash/stall/slack {s['adaptive']['crashed']}/{s['adaptive']['stalled']}/"
+              f"{s['adaptive']['slack']}")
+    print(f'wrote {a.out}')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
