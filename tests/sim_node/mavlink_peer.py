@@ -45,6 +45,7 @@ class Gcs:
             if m is None:
                 break
             if m.get_type() != 'BAD_DATA':
+                m.rx_wall_s = time.time()  # to match a message with /sim/truth stamps
                 got.append(m)
         self.messages += got
         return got
@@ -63,6 +64,14 @@ class Gcs:
                     return m
             time.sleep(0.005)
         return None
+
+    def wait_received(self, n: int, timeout_s: float = 5.0) -> bool:
+        """Until n messages have been received in all (the emulator counts what it sent)."""
+        deadline = time.monotonic() + timeout_s
+        while len(self.messages) < n and time.monotonic() < deadline:
+            if not self.drain():
+                time.sleep(0.002)
+        return len(self.messages) >= n
 
     def send_pitch(self, pitch_rad: float, type_mask: Optional[int] = None, q: Optional[List[float]] = None) -> None:
         mask = type_mask if type_mask is not None else IGNORE_RATES_AND_THRUST

@@ -1,6 +1,7 @@
 """The MP2028 emulator against a fake plant, over a real loopback UDP socket pair (no ROS)."""
 import math
 import os
+import time
 from dataclasses import dataclass, field
 
 import pytest
@@ -80,6 +81,18 @@ def run(emu, clock, seconds, dt=0.01, gcs=None):
             gcs.drain()
 
 
+def step_until(cond, emu, clock, timeout_s=5.0):
+    """Poll the emulator (1 ms of fake time at a time) until cond() holds or the wall-clock deadline."""
+    deadline = time.monotonic() + timeout_s
+    while not cond() and time.monotonic() < deadline:
+        run(emu, clock, 0.001, dt=0.001)
+    return cond()
+
+
+def sent(emu):
+    return sum(emu.counters.sent.values())
+
+
 def connect(gcs, emu, clock):
     """Poll until the GCS has heard a heartbeat (it then knows where to answer)."""
     hb = gcs.wait_for('HEARTBEAT', 5.0, step=lambda: run(emu, clock, 0.01))
@@ -100,7 +113,7 @@ def test_heartbeat_is_a_mavlink2_fixed_wing_generic_autopilot_system_1_component
 def test_rates_heartbeat_1hz_telemetry_5hz_by_default(rig):
     gcs, emu, _, clock = rig
     run(emu, clock, 10.0, gcs=gcs)
-    assert gcs.wait_for('NEVER', 0.3) is None  # drain what is on the socket
+    assert gcs.wait_received(sent(emu))
     counts = {k: len(gcs.of(k)) for k in ('HEARTBEAT', 'ATTITUDE', 'VFR_HUD', 'GLOBAL_POSITION_INT', 'SYS_STATUS')}
     assert 10 <= counts.pop('HEARTBEAT') <= 11
     for kind, n in counts.items():
@@ -114,9 +127,11 @@ def test_telemetry_rate_is_configurable_and_set_message_interval_is_honoured(rig
     gcs.send_interval(mavlink.MAVLINK_MSG_ID_ATTITUDE, 20000)  # 50 Hz
     ack = gcs.wait_for('COMMAND_ACK', 5.0, step=lambda: run(emu, clock, 0.01))
     assert ack.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL and ack.result == mavlink.MAV_RESULT_ACCEPTED
+    assert gcs.wait_received(sent(emu))
     gcs.messages.clear()
+    before = sent(emu)
     run(emu, clock, 4.0, gcs=gcs)
-    gcs.wait_for('NEVER', 0.3)
+    assert gcs.wait_received(sent(emu) - before)
     assert 199 <= len(gcs.of('ATTITUDE')) <= 201
     assert 39 <= len(gcs.of('VFR_HUD')) <= 41
 
@@ -124,9 +139,8 @@ def test_telemetry_rate_is_configurable_and_set_message_interval_is_honoured(rig
 def test_telemetry_is_the_plant_truth(rig):
     gcs, emu, plant, clock = rig
     run(emu, clock, 0.5)
-    att = gcs.wait_for('ATTITUDE', 5.0)
-    gpi = gcs.wait_for('GLOBAL_POSITION_INT', 5.0) or gcs.of('GLOBAL_POSITION_INT')[-1]
-    hud = gcs.of('VFR_HUD')[-1] if gcs.of('VFR_HUD') else gcs.wait_for('VFR_HUD', 5.0)
+    assert gcs.wait_received(sent(emu))
+    att, gpi, hud = (gcs.of(kind)[-1] for kind in ('ATTITUDE', 'GLOBAL_POSITION_INT', 'VFR_HUD'))
     s, t = emu.settings, plant.state
     assert (att.roll, att.pitch, att.yaw) == pytest.approx((t.roll_rad, t.pitch_rad, t.yaw_rad), abs=1e-6)
     assert (att.rollspeed, att.pitchspeed, att.yawspeed) == pytest.approx((0.01, -0.02, 0.03), abs=1e-6)
@@ -146,7 +160,8 @@ def test_the_plants_own_lat_lon_alt_are_preferred(rig):
     gcs, emu, plant, clock = rig
     plant.state.lat_deg, plant.state.lon_deg, plant.state.alt_m = -27.5, 151.9, 765.0
     run(emu, clock, 0.5)
-    gpi = gcs.wait_for('GLOBAL_POSITION_INT', 5.0)
+    assert gcs.wait_received(sent(emu))
+    gpi = gcs.of('GLOBAL_POSITION_INT')[-1]
     assert (gpi.lat, gpi.lon, gpi.alt) == (-275000000, 1519000000, 765000)
     assert gpi.relative_alt == 80000
 
@@ -155,14 +170,14 @@ def test_pitch_setpoint_from_set_attitude_target_honours_the_type_mask(rig):
     gcs, emu, plant, clock = rig
     connect(gcs, emu, clock)
     gcs.send_pitch(math.radians(20.0))
-    assert gcs.wait_for('NEVER', 0.2, step=lambda: run(emu, clock, 0.01)) is None
+    received = emu.counters.received
+    assert step_until(lambda: received.get('SET_ATTITUDE_TARGET', 0) == 1, emu, clock)
     assert plant.setpoints == [pytest.approx(math.radians(20.0), abs=1e-6)]
     gcs.send_pitch(0.5, type_mask=mavlink.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE)  # rates only
     gcs.send_pitch(0.5, q=[0.0, 0.0, 0.0, 0.0])                                       # not a rotation
     gcs.send_pitch(math.radians(75.0))                                                # the plant refuses it
-    assert gcs.wait_for('NEVER', 0.2, step=lambda: run(emu, clock, 0.01)) is None
+    assert step_until(lambda: received.get('SET_ATTITUDE_TARGET', 0) == 4, emu, clock)
     assert len(plant.setpoints) == 1 and emu.counters.refused_setpoints == 2
-    assert emu.counters.received['SET_ATTITUDE_TARGET'] == 4
 
 
 def test_release_is_acknowledged_and_a_wrong_servo_is_denied(rig):
@@ -183,21 +198,22 @@ def test_commands_for_another_system_are_ignored(rig):
     gcs, emu, plant, clock = rig
     connect(gcs, emu, clock)
     gcs.send_servo(9, target_system=7)
-    assert gcs.wait_for('COMMAND_ACK', 0.5, step=lambda: run(emu, clock, 0.01)) is None
-    assert plant.releases == 0 and emu.counters.not_for_us == 1
+    assert step_until(lambda: emu.counters.not_for_us == 1, emu, clock)
+    assert gcs.wait_received(sent(emu)) and not gcs.of('COMMAND_ACK')
+    assert plant.releases == 0
 
 
 def test_link_loss_sends_nothing_and_ignores_input(rig):
     gcs, emu, plant, clock = rig
     connect(gcs, emu, clock)
-    gcs.wait_for('NEVER', 0.2)
+    assert gcs.wait_received(sent(emu))
     sent_before = dict(emu.counters.sent)
     plant.state.active_faults = 8
     gcs.send_servo(9)
     gcs.send_pitch(0.3)
+    assert step_until(lambda: emu.counters.dropped_link_loss == 2, emu, clock)
     run(emu, clock, 3.0)
     assert emu.counters.sent == sent_before and plant.releases == 0 and plant.setpoints == []
-    assert emu.counters.dropped_link_loss == 2
     n_before = len(gcs.messages)
     plant.state.active_faults = 0
     run(emu, clock, 0.01)

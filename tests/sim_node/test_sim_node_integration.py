@@ -98,16 +98,22 @@ def test_heartbeat_and_telemetry_decoded(sim):
         mavlink.MAV_TYPE_FIXED_WING, mavlink.MAV_AUTOPILOT_GENERIC, 1, 1)
     for kind in ('ATTITUDE', 'VFR_HUD', 'GLOBAL_POSITION_INT', 'SYS_STATUS'):
         assert gcs.wait_for(kind, 15.0) is not None, kind
+    # the rate by the autopilot's own clock (time_boot_ms), over eleven ATTITUDE messages
     gcs.messages.clear()
-    t0 = time.monotonic()
-    gcs.wait_for('NEVER', 3.0)
-    rate = len(gcs.of('ATTITUDE')) / (time.monotonic() - t0)
-    assert 3.0 <= rate <= 6.5, rate
-    # position: the glider's NED position around the home position, as in /sim/truth
-    gpi, truth = gcs.of('GLOBAL_POSITION_INT')[-1], watcher.last('/sim/truth')
-    north = math.radians(gpi.lat * 1e-7 - (-37.47)) * 6378137.0
-    assert north == pytest.approx(truth.glider_position_m.x, abs=5.0)
-    assert gpi.relative_alt * 1e-3 == pytest.approx(-truth.glider_position_m.z, abs=5.0)
+    assert gcs.wait_for('ATTITUDE', 15.0, where=lambda m: len(gcs.of('ATTITUDE')) >= 11) is not None
+    atts = gcs.of('ATTITUDE')[:11]
+    rate = 10 / ((atts[-1].time_boot_ms - atts[0].time_boot_ms) * 1e-3)
+    assert 4.5 <= rate <= 5.5, rate
+    # position: the glider's NED position around the home position, as /sim/truth had it at that moment
+    gpi = gcs.wait_for('GLOBAL_POSITION_INT', 15.0)
+    assert fresh(watcher, '/sim/truth', 15.0, where=lambda m: stamp_to_s(m.header.stamp) > gpi.rx_wall_s)
+    with watcher._lock:
+        truth = min(watcher.messages['/sim/truth'][-500:], key=lambda m: abs(stamp_to_s(m.header.stamp)
+                                                                              - gpi.rx_wall_s))
+    assert abs(stamp_to_s(truth.header.stamp) - gpi.rx_wall_s) < 0.1
+    north = math.radians(gpi.lat * 1e-7 - (-37.47)) * 6371000.0  # the plant's flat earth
+    assert north == pytest.approx(truth.glider_position_m.x, abs=2.0)
+    assert gpi.relative_alt * 1e-3 == pytest.approx(-truth.glider_position_m.z, abs=2.0)
 
 
 def test_pitch_setpoint_changes_the_glider_pitch(sim):
@@ -122,9 +128,13 @@ def test_pitch_setpoint_changes_the_glider_pitch(sim):
         if time.monotonic() - state.get('sent', 0.0) > 0.1:
             gcs.send_pitch(target)
             state['sent'] = time.monotonic()
-    got = fresh(watcher, '/sim/truth', 20.0, where=lambda m: abs(m.pitch_setpoint_rad - target) < 1e-6
-                                   ) if gcs.wait_for('NEVER', 1.0, step=stream) is None else None
-    assert got is not None, 'the set-point never reached the autopilot'
+
+    def holding():
+        stream()
+        now = watcher.last('/sim/truth')
+        return abs(now.pitch_setpoint_rad - target) < 1e-6
+    got = watcher.wait_for(holding, 20.0)
+    assert got, 'the set-point never reached the autopilot'
 
     def moved():
         stream()
@@ -202,7 +212,7 @@ def test_fault_injection_link_loss_and_refusals(sim):
                                                                        active=True), 10.0)
     assert res.success and res.active_faults & SimFault.Request.FAULT_LINK_LOSS, res.message
     assert fresh(watcher, '/sim/truth', 15.0, where=lambda m: m.active_faults & 8) is not None
-    gcs.wait_for('NEVER', 0.5)  # what was on its way
+    gcs.wait_for('NEVER', 0.5)  # discard what was already on its way (not a synchronisation)
     gcs.messages.clear()
     gcs.send_servo(9)
     assert gcs.wait_for('HEARTBEAT', 2.5) is None  # silent for more than two heartbeat periods
