@@ -33,6 +33,7 @@ from helpers.procs import start_node  # noqa: E402
 from helpers.ros import Watcher  # noqa: E402
 
 OUT = os.path.join(ROOT, 'docs', 'benchmarks', 'driver.json')
+PERF_MD = os.path.join(ROOT, 'docs', 'perf', 'driver.md')
 LATENCY_S = 30.0
 REPS = 15
 
@@ -215,6 +216,59 @@ def bench_core(n=20000):
     return {'calls': n, 'sensor_event': us(sensor), 'command': us(cmd), 'frame': us(frame)}
 
 
+def _ms(fig):
+    return f"{fig['p50_ms']} / {fig['p99_ms']} / {fig['max_ms']} ms"
+
+
+def render(r):
+    """docs/perf/driver.md from the figures of this run (so the page never quotes an unmeasured number)."""
+    c, s, wd, es, core, m = (r['command_to_pulse'], r['sensor_publish'], r['watchdog_reaction'],
+                             r['estop_reaction'], r['core_in_process'], r['machine'])
+    p2f, p2r = c['publish_to_frame'], c['publish_to_received_pulse']
+    per_call = ' / '.join(f"{core[k]['p50_us']} ({core[k]['p99_us']})" for k in ('sensor_event', 'command', 'frame'))
+    rows = [
+        ('command publish -> servo frame carrying it (driver stamp), p50 / p99 / max',
+         f"{_ms(p2f)} ({p2f['n']} of {c['commands']} commands matched)",
+         'one R/C frame = 20 ms: a command waits 0-20 ms (mean 10) for the next frame by design; '
+         'the thesis loop ran at ~10 Hz (Simulink, 8.8)'),
+        ('command publish -> pulse received by a subscriber (end to end), p50 / p99 / max', _ms(p2r),
+         'as above, plus DDS delivery to the sim'),
+        ('driver core per call (plain Python, in process): sensor event / command / frame, p50 (p99)',
+         f'{per_call} us', '"a small fraction of 20 ms" (DESIGN.md 9)'),
+        ('/winch/sensors rate',
+         f"{s['rate_hz']} Hz ({s['winch_sensors_messages']} messages in {s['duration_s']} s; "
+         f"{s['distinct_encoder_events_published']} distinct encoder events of {s['encoder_events_sent']} sent "
+         f"= {s['encoder_event_coverage']})",
+         'encoder events <= 125 Hz (1047, 8 ms); DESIGN.md asks >= 100 Hz in sim; the stand-in seam is '
+         'itself a Python timer, its achieved rate is the ceiling'),
+        (f"watchdog: last command -> first neutral frame, p50 / p99 / max ({wd['n']} trials)", _ms(wd),
+         "timeout 100 ms + one 20 ms frame; diff_drive_controller's default is 500 ms"),
+        (f"e-stop: service call -> first neutral frame, p50 / p99 / max ({es['n']} trials)", _ms(es),
+         'one 20 ms frame (neutral is written inside the service call)'),
+    ]
+    table = '\n'.join(f'| {a} | {b} | {c_} |' for a, b, c_ in rows)
+    return f"""# Winch driver performance
+
+Measured by `benchmarks/bench_driver.py` (`make bench`; figures in `docs/benchmarks/driver.json`;
+this page is rewritten by each run). Set-up: the real `winch_driver` process (sim backend, slew limit
+raised so a step shows at once) against a stand-in of kite_sim's hardware seam publishing
+`/hw/encoder` and `/hw/analog` at 125 Hz, commands at 50 Hz with a random 0-7 ms extra phase, all on
+one machine ({m['cpus']} CPUs; 1-min load average {m['loadavg_1min_before']} before and
+{m['loadavg_1min_after']} after the run: other engineers' tests share the machine, so the tails show
+the machine's scheduling more than the driver's work).
+
+| figure | measured | compare with |
+| --- | --- | --- |
+{table}
+
+Times are message stamps on one machine clock: the driver stamps each HwServo when it computes it,
+the bench stamps each command when it publishes it. The watchdog is a timer reset by every command,
+so it fires 101 ms after the last command was received instead of waiting for the next frame; the
+tail beyond that is scheduling delay of the driver process. tests/driver asserts the same bounds with
+a load allowance and prints the figure of each run.
+"""
+
+
 def main():
     t0 = time.monotonic()
     load_before = os.getloadavg()
@@ -226,6 +280,8 @@ def main():
     os.makedirs(os.path.dirname(OUT), exist_ok=True)
     with open(OUT, 'w') as f:
         json.dump(results, f, indent=2)
+    with open(PERF_MD, 'w') as f:
+        f.write(render(results))
     print(json.dumps(results, indent=2))
     return 0 if results['command_to_pulse']['matched'] else 1
 
