@@ -72,3 +72,15 @@ def test_halving_the_step_changes_a_60s_result_by_less_than_0_1_percent():
     assert coarse['length'] > 120.0 and coarse['mech_j'] > 1000.0   # it really paid out under load
     for key in coarse:
         assert coarse[key] == pytest.approx(fine[key], rel=1e-3), key
+
+
+def test_spirit100_preset_is_scaled_labelled_and_flies_on_a_fixed_tether():
+    sc = load_scenario('baseline', ['sim.start=airborne', 'glider.preset=spirit100', 'glider.pitch_setpoint_deg=6'])
+    plant = Plant(sc)
+    assert plant.glider.mass_kg == 2.08 and plant.glider.span_m == 2.52 and 'SCALED' in plant.glider.label
+    plant.lock_winch()
+    plant.step(40.0)
+    t1 = plant.truth().tension_n
+    plant.step(5.0)
+    tr = plant.truth()
+    assert tr.events == 0 and tr.tension_n == pytest.approx(t1, rel=0.01) and tr.height_m > 50.0
