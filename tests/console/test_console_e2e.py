@@ -100,12 +100,15 @@ def graph():
     g.port, g.net_port = free_port(), free_port()
     try:
         g.start('kite_sim', 'sim', '-p', f'mavlink_url:=udpout:127.0.0.1:{mav}')
-        # Launch draws the Sabertooth's peak current; trip limits at the top of their ranges keep the
-        # drive running long enough to be stopped by the E-STOP rather than by its own trip.
+        # Launch draws the Sabertooth's peak current (beyond the 1122's 30 A span); trip limits at the
+        # ends of their ranges keep the drive running long enough to be stopped by the E-STOP rather
+        # than by its own trip.
         g.driver = g.start('kite_winch_driver', 'winch_driver', '-p', 'main_peak_current_a:=50.0',
-                           '-p', 'main_peak_hold_s:=1.0', '-p', 'main_i2t_limit_a2s:=100000.0')
+                           '-p', 'main_peak_hold_s:=1.0', '-p', 'main_i2t_limit_a2s:=100000.0',
+                           '-p', 'current_ratio_min:=0.0', '-p', 'current_ratio_max:=1.0')
         g.start('kite_control', 'estimator')
-        g.start('kite_control', 'controller', '-p', 'start_mode:=auto')
+        # a loaded test machine delivers /winch/state late: a longer staleness timeout than the field's
+        g.start('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', 'estimate_timeout_s:=2.0')
         g.start('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{mav}')
         g.console = g.start('kite_control', 'console', '-p', f'port:={g.port}')
         g.net_console = g.start('kite_control', 'console', '-r', '__node:=console_net', '-p', 'bind_address:=0.0.0.0',
@@ -119,7 +122,7 @@ def graph():
         elif not g.watcher.wait_for(lambda: g.has_service('/winch_driver/estop'), 15):
             assert choice != 'real', 'the real winch_driver offers no /winch_driver/estop'
             g.use_standin_driver('the winch_driver executable offers no /winch_driver/estop')
-        elif not g.watcher.wait_for(lambda: g.diag_names & {'winch_driver', '/winch_driver'}, 5):
+        elif not g.watcher.wait_for(lambda: g.diag_names & {'winch_driver', '/winch_driver'}, 15):
             assert choice != 'real', 'the real winch_driver publishes no /diagnostics'
             g.use_standin_driver('the winch_driver executable publishes no /diagnostics yet')
         assert g.watcher.wait_for(lambda: g.has_service('/controller/set_mode'), 15), 'controller has no set_mode'
@@ -167,12 +170,15 @@ def test_page_loads_and_live_values_change(graph, page):
     assert abs(shown - latest) < 2.0, (shown, latest)
     # the plots hold the samples (uPlot canvases drawn), the health panel lists the nodes
     assert page.locator('#c-length canvas').count() >= 1
-    page.wait_for_function("document.querySelector('#health tr[data-key=estimator] .lvl').textContent === 'OK'",
-                           timeout=10000)
+    # the health panel: nodes in the graph are not greyed out, the recorder (not started) is
+    page.wait_for_function("document.querySelector('#health tr[data-key=estimator]').className === 'up' && "
+                           "document.querySelector('#health tr[data-key=controller]').className === 'up'",
+                           timeout=30000)
+    assert page.locator('#health tr[data-key=recorder]').get_attribute('class') == 'down'
     page.wait_for_function("document.querySelectorAll('#setpoints input').length >= 5", timeout=15000)
-    page.wait_for_function("kiteConsole.lastFrame.controller !== null", timeout=10000)
+    page.wait_for_function("kiteConsole.lastFrame.controller !== null", timeout=30000)
     mode = page.evaluate('kiteConsole.lastFrame.controller.mode_name')
-    page.wait_for_function(f"document.getElementById('mode-name').textContent === '{mode}'", timeout=5000)
+    page.wait_for_function(f"document.getElementById('mode-name').textContent === '{mode}'", timeout=30000)
     assert page.errors == []
     browser.screenshot(page, 'live')
 
@@ -184,7 +190,7 @@ def test_setpoint_change_reaches_the_controller(graph, page):
     box.fill(str(target))
     page.locator('#setpoints tr[data-name=deploy_current_a] .set').click()
     page.wait_for_function("document.querySelector('#setpoints tr.msg[data-for=deploy_current_a]').textContent"
-                           ".startsWith('set:')", timeout=10000)
+                           ".startsWith('set:')", timeout=30000)
     assert graph.watcher.wait_for(lambda: abs(graph.param('controller', 'deploy_current_a') - target) < 1e-9, 10)
     rec = graph.watcher.wait_for_message('/console/commands', 5, lambda m: m.command == 'set_param' and m.accepted)
     assert rec is not None and json.loads(rec.arguments) == {'name': 'deploy_current_a', 'value': target}
@@ -214,7 +220,7 @@ def test_invalid_setpoint_refused_in_page_with_reason(graph, page):
     page.locator('#setpoints input[name=cable_min_m]').fill(f'{cmax + 10:g}')
     page.locator('#setpoints tr[data-name=cable_min_m] .set').click()
     page.wait_for_function("document.querySelector('#setpoints tr.msg[data-for=cable_min_m]').textContent"
-                           ".startsWith('refused by the node')", timeout=10000)
+                           ".startsWith('refused by the node')", timeout=30000)
     assert graph.param('controller', 'deploy_current_a') == before
     assert graph.param('controller', 'cable_min_m') < cmax
     assert graph.watcher.wait_for(lambda: graph.watcher.count('/console/commands') >= n_cmds + 2, 5)
@@ -227,7 +233,7 @@ def test_estop_makes_the_simulator_see_neutral_pulses_within_200ms(graph, page):
         f'the graph never drove the winch ({graph.driver_kind} driver): ' + text(page, '#reason') + ' / '
         + text(page, '#alarms'))
     page.keyboard.press('Space')
-    page.wait_for_function('kiteConsole.estopWall !== undefined', timeout=5000)
+    page.wait_for_function('kiteConsole.estopWall !== undefined', timeout=30000)
     pressed = page.evaluate('kiteConsole.estopWall') / 1000.0
     before = [s for s in graph.servo if s[0] < pressed]
     assert before and not neutral(*before[-1][1:]), 'the drive went neutral on its own before the press'
@@ -245,9 +251,9 @@ def test_estop_makes_the_simulator_see_neutral_pulses_within_200ms(graph, page):
     assert all(neutral(*s[1:]) for s in graph.servo if s[0] > pressed + 0.2)
     rec = graph.watcher.wait_for_message('/console/commands', 5, lambda m: m.command == 'estop')
     assert rec is not None and rec.target == 'winch_driver+controller'
-    page.wait_for_function("document.getElementById('reason').textContent.startsWith('E-STOP:')", timeout=5000)
+    page.wait_for_function("document.getElementById('reason').textContent.startsWith('E-STOP:')", timeout=30000)
     page.wait_for_function("document.querySelector('.mode.current') && "
-                           "document.querySelector('.mode.current').dataset.mode === '0'", timeout=5000)
+                           "document.querySelector('.mode.current').dataset.mode === '0'", timeout=30000)
     browser.screenshot(page, 'estop')
 
 

@@ -84,6 +84,7 @@ class ConsoleNode(Node):
         self.detected_replay = False
         self.recent: List[dict] = []
         self._describing = False
+        self._params_missing = 0
 
         self.create_subscription(WinchState, '/winch/state', self._on_winch, qos_profile_sensor_data)
         self.create_subscription(GliderState, '/glider/state', self._on_glider, qos_profile_sensor_data)
@@ -187,10 +188,13 @@ class ConsoleNode(Node):
     def _params_tick(self) -> None:
         if not (self.list_cli.service_is_ready() and self.describe_cli.service_is_ready()
                 and self.get_cli.service_is_ready()):
-            if self.params:
+            self._params_missing += 1
+            # forget the set-points only when the controller is gone, not on one slow discovery round
+            if self.params and self._params_missing >= 3:
                 with self._lock:
                     self.params, self.params_version = {}, self.params_version + 1
             return
+        self._params_missing = 0
         if self._describing:
             return
         if not self.params:
