@@ -176,3 +176,14 @@ def test_faults_inject_and_clear():
         plant.inject_fault('gremlins', True)
     with pytest.raises(ValueError, match='duration_s'):
         plant.inject_fault('gust', True, duration_s=-1)
+
+
+def test_glider_pulled_into_the_winch_is_a_crash_not_a_division_by_zero():
+    plant = _plant('glider.ground_length_m=3', pulses=(1000, 1250))   # on the ground, 3 m out, full reel-in
+    plant.set_pitch_setpoint(0.0)
+    plant.step(5.0)
+    tr = plant.truth()
+    assert tr.events & ev.EVENT_CRASH and tr.glider_distance_m > 0.5
+    plant.release_cable()
+    plant.step(20.0)
+    assert plant.truth().cable_length_m >= 0.0   # the winch stops at an empty drum

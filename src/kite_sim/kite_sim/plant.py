@@ -37,6 +37,7 @@ FAULTS = {'encoder_dropout': 1, 'stuck_main_current': 2, 'battery_sag': 4, 'link
 DEFAULT_SAG_V = 5.0                 # battery_sag with value 0: ~20 % of 25 V
 DEFAULT_STALL_PITCH_RAD = 0.7       # stall fault with value 0: pitch up 40 deg
 OVERSPEED_FACTOR = 1.3              # storage_overspeed with value 0: 1.3 x its 12 V free speed
+MIN_DISTANCE_M = 1.0                # glider closer than this to the winch: it hit the winch (crash)
 
 
 class Plant:
@@ -390,9 +391,11 @@ class Plant:
         if self.on_ground and aux['thdd_free'] < 0.0:
             self.on_ground, self.launched, changed = False, True, True   # lift exceeds weight: lift-off
             self.log.set(t, ev.EVENT_ON_GROUND, False)
+        if not self.crashed and x[L] < MIN_DISTANCE_M:
+            self.on_ground, self.launched = False, True   # pulled into the winch: treated as a crash
         if self.launched and not self.on_ground and not self.crashed:
             height = x[L] * math.cos(x[PHI]) * math.cos(x[TH])
-            if height <= 0.0:
+            if height <= 0.0 or x[L] < MIN_DISTANCE_M:
                 self.crashed, changed = True, True
                 for i in (LD, PHID, THD, P, Q, R):
                     x[i] = 0.0
@@ -458,6 +461,8 @@ class Plant:
             xn[IM], xn[IS] = aux['im'], aux['i_s']   # quasi-static: keep the last currents for reference
         if self.tether == TAUT:
             xn[S], xn[SD] = xn[L], xn[LD]
+        elif xn[S] < 0.0:
+            xn[S], xn[SD] = 0.0, max(xn[SD], 0.0)   # all cable wound in: the drum's end stop
         self.main_ch.update_heat(h, aux['im'])
         self.storage_ch.update_heat(h, aux['i_s'])
         self._sample_encoder(t, x[S], t + h, xn[S])

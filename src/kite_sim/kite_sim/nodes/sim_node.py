@@ -39,11 +39,12 @@ SPECS = [
               'a change takes effect on /sim/reset'),
     ParamSpec('set', [''], 'dotted scenario overrides, e.g. wind.speed_mps=24 (empty entries ignored); '
               'a change takes effect on /sim/reset'),
-    ParamSpec('step_period_s', 0.01, 'fixed real-time step of the plant (physics sub-steps inside)', 0.001, 0.1),
+    ParamSpec('step_period_s', 0.01, 'fixed real-time step of the plant (physics sub-steps inside)', 0.001, 0.1,
+              read_only=True),
     ParamSpec('late_threshold_s', 0.005, 'a step that starts later than this after its due time is late',
               0.0001, 0.1),
-    ParamSpec('analog_rate_hz', 125.0, 'InterfaceKit analog input rate on /hw/analog', 1.0, 1000.0),
-    ParamSpec('truth_rate_hz', 50.0, '/sim/truth rate', 1.0, 500.0),
+    ParamSpec('analog_rate_hz', 125.0, 'InterfaceKit analog input rate on /hw/analog', 1.0, 1000.0, read_only=True),
+    ParamSpec('truth_rate_hz', 50.0, '/sim/truth rate', 1.0, 500.0, read_only=True),
     ParamSpec('pulse_timeout_s', 0.06, 'no /hw/servo for this long (three 20 ms frames): no pulses reach the '
               'Sabertooth, whose own R/C timeout then stops the motors', 0.02, 5.0),
     ParamSpec('mavlink_url', 'udpout:127.0.0.1:14550', 'pymavlink connection of the emulated MP2028',
@@ -112,7 +113,6 @@ class SimNode(Node):
         self.emulator = MavlinkEmulator(None, self._link, time.monotonic, self._emulator_settings())
         self._restart_plant()
 
-        self._timers = []
         self._make_timers()
         self.diagnostics = Diagnostics(self, self._report, hardware_id='kite_sim')
         self.get_logger().info(f"sim up: scenario {self.p['scenario']!r}, step {self.p['step_period_s']} s, "
@@ -158,8 +158,8 @@ class SimNode(Node):
         return ''
 
     def _make_timers(self) -> None:
-        for t in self._timers:
-            self.destroy_timer(t)
+        # the rates are read-only: timers made once (remaking timers under the events executor stopped
+        # the other timers of the node, /diagnostics among them)
         self.schedule = StepSchedule(self.p['step_period_s'], self.p['late_threshold_s'])
         self._timers = [
             self.create_timer(self.p['step_period_s'], self._on_step, clock=self._steady),
@@ -168,8 +168,8 @@ class SimNode(Node):
         ]
 
     def _on_params(self, changed) -> None:
-        if {'step_period_s', 'late_threshold_s', 'analog_rate_hz', 'truth_rate_hz'} & changed.keys():
-            self._make_timers()
+        if 'late_threshold_s' in changed:
+            self.schedule.late_threshold_s = changed['late_threshold_s']  # applies to steps from now on
         if 'telemetry_rate_hz' in changed:
             self.emulator.set_telemetry_rate(changed['telemetry_rate_hz'])
         if 'release_servo' in changed:
