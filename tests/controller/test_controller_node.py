@@ -62,8 +62,9 @@ def test_set_mode_refused_then_accepted_and_status_published(graph):
         assert cmd is not None, w.last('/winch/command')
         r = call_mode(w, CS.MODE_LAUNCH)
         assert not r.accepted and 'only from STOP' in r.reason
+        # strictly increasing (a loaded test subscriber may drop some from its queue; the driver counts gaps)
         seqs = [m.sequence for m in list(w.messages['/winch/command'])[-20:]]
-        assert seqs == list(range(seqs[0], seqs[0] + len(seqs)))
+        assert all(b > a for a, b in zip(seqs, seqs[1:], strict=False)) and len(seqs) == 20
         # the estimator goes quiet: FAULT with the reason, then STOP clears it
         w.node.destroy_timer(timer)
         timer = None

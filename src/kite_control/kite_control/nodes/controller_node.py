@@ -9,6 +9,7 @@ glider is on the ground).
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import fields
 from typing import Optional
 
@@ -57,6 +58,9 @@ class ControllerNode(Node):
             if not self._relation_problem({}) else ControllerSettings()
         self.pm = P.PhaseMachine(settings)
         self._state: Optional[StateEstimate] = None
+        self._state_stamp_s: Optional[float] = None
+        self._latency_s: deque = deque(maxlen=2000)   # command time - sensor stamp of the state it used
+        self._cmd_times: deque = deque(maxlen=2000)
         self._glider: Optional[GliderInfo] = None
         self._link: Optional[LinkStatus] = None
         self._faults = 0
@@ -120,6 +124,7 @@ class ControllerNode(Node):
     def _on_state(self, msg: WinchState) -> None:
         # staleness is judged on arrival time in our clock, not on the sensor stamp
         self._state = StateEstimate(t_s=self._now(), **{n: getattr(msg, n) for n in STATE_FIELDS})
+        self._state_stamp_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
     def _on_glider(self, msg: GliderState) -> None:
         link = msg.link_ok and (self._link is None or self._link.connected)
@@ -166,8 +171,14 @@ class ControllerNode(Node):
         self._seq += 1
         cmd = WinchCommand(main_voltage_v=float(d.main_voltage_v), storage_voltage_v=float(d.storage_voltage_v),
                            sequence=self._seq, arm=self.pm.arm_wanted(ctx.t_s))
-        cmd.header.stamp = self.get_clock().now().to_msg()
+        now = self.get_clock().now()
+        cmd.header.stamp = now.to_msg()
         self.cmd_pub.publish(cmd)
+        t_cmd = now.nanoseconds * 1e-9
+        self._cmd_times.append(t_cmd)
+        fresh = ctx.state is not None and t_cmd - ctx.state.t_s < self.pm.settings.estimate_timeout_s
+        if self._state_stamp_s and fresh:
+            self._latency_s.append(t_cmd - self._state_stamp_s)
 
     def _on_set_mode(self, req: SetMode.Request, res: SetMode.Response) -> SetMode.Response:
         ok, reason = self.pm.request_mode(int(req.mode), self._ctx())
@@ -200,9 +211,23 @@ class ControllerNode(Node):
     def _report(self):
         st = self.pm.status()
         level = ERROR if self.pm.mode == P.MODE_FAULT else (WARN if st['limit_flags'] else OK)
-        return level, f'{st["mode_name"]}: {st["last_transition_reason"]}', {
-            'mode': st['mode_name'], 'time_in_mode_s': f'{st["time_in_mode_s"]:.1f}',
-            'limit_flags': st['limit_flags'], 'cycles': st['cycle_count'], 'sequence': self._seq}
+        values = {'mode': st['mode_name'], 'time_in_mode_s': f'{st["time_in_mode_s"]:.1f}',
+                  'limit_flags': st['limit_flags'], 'cycles': st['cycle_count'], 'sequence': self._seq}
+        values.update(self.timing())
+        return level, f'{st["mode_name"]}: {st["last_transition_reason"]}', values
+
+    def timing(self) -> dict:
+        """Sensor-to-command latency (sensor stamp of the state used -> command) and the achieved rate."""
+        out = {}
+        lat = sorted(self._latency_s)
+        if lat:
+            out['latency_p50_ms'] = f'{1000 * lat[len(lat) // 2]:.2f}'
+            out['latency_p99_ms'] = f'{1000 * lat[min(len(lat) - 1, int(0.99 * len(lat)))]:.2f}'
+        if len(self._cmd_times) > 1:
+            span = self._cmd_times[-1] - self._cmd_times[0]
+            if span > 0:
+                out['control_rate_hz'] = f'{(len(self._cmd_times) - 1) / span:.2f}'
+        return out
 
 
 def _cycle(c: dict) -> CycleStats:
