@@ -61,7 +61,8 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path):
         assert w.wait_for_node('recorder', 30), rec.output()
         # wait until the recorder has subscribed and has been writing for a while
         assert w.wait_for(lambda: w.node.count_subscribers('/winch/command') > 0, 30), rec.output()
-        assert w.wait_for(lambda: len(pub.sent) > 800, 30)
+        at_match = len(pub.sent)
+        assert w.wait_for(lambda: len(pub.sent) > at_match + 600, 30)  # 3 s of recording
         os.kill(rec.pid, signal.SIGKILL)
         killed_at = time.monotonic()
         rec.wait(10)
