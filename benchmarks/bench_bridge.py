@@ -134,8 +134,8 @@ def fuzz_throughput():
     t0 = time.perf_counter()
     sent, decoded, c = run_fuzz(as_datagrams=False, seed=7)
     dt = time.perf_counter() - t0
-    return {'bad_frames_in': 100_000, 'valid_in': len(sent), 'valid_decoded': len(decoded),
-            'valid_decoded_fraction': round(len(decoded) / len(sent), 5), 'seconds': round(dt, 2),
+    return {'bad_frames_in': 100_000, 'valid_in': sent, 'valid_decoded': decoded,
+            'valid_decoded_fraction': round(decoded / sent, 5), 'seconds': round(dt, 2),
             'bad_crc': c.bad_crc, 'bad_frames': c.bad_frames, 'unknown_ids': c.unknown_ids}
 
 

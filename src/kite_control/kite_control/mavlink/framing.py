@@ -18,6 +18,8 @@ _STX = re.compile(b'[\xfd\xfe]')
 _V2, _V1 = mavlink.PROTOCOL_MARKER_V2, mavlink.PROTOCOL_MARKER_V1
 _SIGNED = mavlink.MAVLINK_IFLAG_SIGNED
 _MAX_BUFFER = 1 << 16  # a stream that never yields a frame is not allowed to grow without bound
+# longest payload of each known id (MAVLink 2 may send fewer bytes, never more): a cheap test before the CRC
+_MAX_LEN = {msgid: cls.unpacker.size for msgid, cls in mavlink.mavlink_map.items()}
 
 
 class FrameParser:
@@ -52,12 +54,17 @@ class FrameParser:
                 c.bad_frames += 1  # incompat flags this MAVLink does not know: not a frame start
                 pos = i + 1
                 continue
+            msgid = (buf[i + 7] | buf[i + 8] << 8 | buf[i + 9] << 16) if v2 else buf[i + 5]
+            known = msgid in _MAX_LEN
+            if known and buf[i + 1] > _MAX_LEN[msgid]:
+                c.bad_frames += 1  # longer than its id allows: damaged header or not a frame at all
+                pos = i + 1
+                continue
             signature = mavlink.MAVLINK_SIGNATURE_BLOCK_LEN if v2 and buf[i + 2] & _SIGNED else 0
             total = header + buf[i + 1] + 2 + signature
             if n - i < total:
                 break
-            msgid = (buf[i + 7] | buf[i + 8] << 8 | buf[i + 9] << 16) if v2 else buf[i + 5]
-            if msgid not in mavlink.mavlink_map:
+            if not known:
                 end = i + total
                 if end == n and not end_of_packet:
                     break  # decide when the next byte shows whether a frame follows
