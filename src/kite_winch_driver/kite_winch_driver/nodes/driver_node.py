@@ -7,6 +7,7 @@ returns to neutral, cleanup closes. With autostart (default) it configures and a
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import replace
 from typing import Optional
@@ -68,6 +69,9 @@ class WinchDriver(LifecycleNode):
         self.create_subscription(WinchCommand, '/winch/command', self._on_command, COMMAND_QOS)
         self.create_service(EStop, '~/estop', self._on_estop)
         self.diagnostics = Diagnostics(self, self._report, hardware_id='winch')
+        # a trip seen on a backend thread (Phidget events) is written by the executor, woken at once
+        self._spin_thread: Optional[int] = None
+        self._urgent_gc = self.create_guard_condition(self._on_urgent)
         if self.params['autostart']:
             self._autostart_timer = self.create_timer(0.05, self._autostart)
 
@@ -93,7 +97,8 @@ class WinchDriver(LifecycleNode):
         try:
             backend = load_backend(values['backend'])()
             core = DriverCore(backend, settings, clock=time.monotonic, on_fault=self._on_fault,
-                              on_sensors=self._on_sensors, on_log=lambda line: log.info(line))
+                              on_sensors=self._on_sensors, on_log=lambda line: log.info(line),
+                              urgent=self._urgent_write)
             backend.configure(values, core, node=self)
         except BackendError as exc:
             self.backend_error = f"configure failed (backend '{values['backend']}'): {exc}"
@@ -193,7 +198,18 @@ class WinchDriver(LifecycleNode):
         return response
 
     # ---- outputs --------------------------------------------------------------------------
+    def _urgent_write(self) -> None:
+        if threading.get_ident() == self._spin_thread and self.core is not None:
+            self.core.write_latest()
+        else:
+            self._urgent_gc.trigger()
+
+    def _on_urgent(self) -> None:
+        if self.core is not None:
+            self.core.write_latest()
+
     def _on_frame(self) -> None:
+        self._spin_thread = threading.get_ident()
         if self.core is None:
             return
         self._last_out = self.core.frame()
