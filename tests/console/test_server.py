@@ -134,3 +134,23 @@ def test_port_in_use_is_reported_not_raised(server):
     other = ConsoleServer(FakeBackend(), '127.0.0.1', s.port, log=lambda _m: None)
     assert not other.start()
     assert 'cannot listen' in other.error
+
+
+def test_a_page_that_stops_acking_gets_no_queue_of_frames(server):
+    s, _ = server
+    with connect(f'ws://127.0.0.1:{s.port}/ws', open_timeout=5) as ws:
+        assert json.loads(ws.recv(timeout=5))['type'] == 'hello'
+        first = json.loads(ws.recv(timeout=5))
+        ws.send(json.dumps({'ack': first['seq']}))       # one ack, then silence: a starved page
+        got = [first]
+        deadline = s.period_s * 20                         # 20 ticks: unthrottled would send ~20 frames
+        try:
+            while True:
+                got.append(json.loads(ws.recv(timeout=deadline)))
+        except TimeoutError:
+            pass
+        assert len(got) <= 1 + 2, [g['seq'] for g in got]  # at most MAX_IN_FLIGHT beyond the acked one
+        ws.send(json.dumps({'ack': got[-1]['seq']}))     # catching up resumes the stream
+        nxt = json.loads(ws.recv(timeout=5))
+        assert nxt['seq'] > got[-1]['seq']
+    assert s.frames_skipped > 0

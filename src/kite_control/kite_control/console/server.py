@@ -13,7 +13,7 @@ import json
 import math
 import threading
 import time
-from typing import Callable, Optional, Set
+from typing import Callable, Dict, Optional, Set
 
 from websockets.asyncio.server import ServerConnection, broadcast, serve
 from websockets.datastructures import Headers
@@ -26,6 +26,7 @@ from kite_control.console.ratelimit import TokenBucket, frame_period_s
 from kite_control.console.static import load_static, lookup
 
 COMMAND_TIMEOUT_S = 5.0
+MAX_IN_FLIGHT = 2
 
 
 def _clean(obj):
@@ -61,7 +62,14 @@ class ConsoleServer:
         self.log = log
         self.command_rate_hz = command_rate_hz
         self.clients: Set[ServerConnection] = set()
+        # Flow control: a page acknowledges each frame ({"ack": seq}); one that has fallen more than
+        # MAX_IN_FLIGHT frames behind gets no new frame until it catches up, so a starved browser
+        # sees the latest state late by one frame, not by a queue of seconds. Frames are whole
+        # snapshots: a skipped one loses nothing. A client that never acks is not throttled.
+        self.acked: Dict[ServerConnection, int] = {}
+        self.seq = 0
         self.frames_sent = 0
+        self.frames_skipped = 0
         self.refused_requests = 0
         self.error: Optional[str] = None
         self._loop: Optional[asyncio.AbstractEventLoop] = None
@@ -141,6 +149,9 @@ class ConsoleServer:
         try:
             await ws.send(to_json(self.backend.hello()))
             async for text in ws:
+                if isinstance(text, str) and text.startswith('{"ack":'):
+                    self._on_ack(ws, text)
+                    continue
                 cmd, reason = parse_command(text)
                 if cmd is None:
                     self.backend.refused(None, origin, reason)
@@ -156,7 +167,20 @@ class ConsoleServer:
             pass
         finally:
             self.clients.discard(ws)
+            self.acked.pop(ws, None)
             self.log(f'page disconnected: {origin}')
+
+    def _on_ack(self, ws: ServerConnection, text: str) -> None:
+        try:
+            seq = json.loads(text)['ack']
+        except (ValueError, KeyError, TypeError):
+            return
+        if isinstance(seq, int):
+            self.acked[ws] = max(seq, self.acked.get(ws, 0))
+
+    def _may_send(self, ws: ServerConnection) -> bool:
+        acked = self.acked.get(ws)
+        return acked is None or self.seq - acked < MAX_IN_FLIGHT
 
     async def _execute(self, ws: ServerConnection, cmd, origin: str) -> None:
         try:
@@ -172,17 +196,29 @@ class ConsoleServer:
             pass
 
     async def _tick(self) -> None:
+        try:
+            await self._tick_loop()
+        except asyncio.CancelledError:
+            raise
+        except Exception as exc:   # never silently: the page would freeze on its last frame
+            self.error = f'frame ticker stopped: {exc!r}'
+            self.log(self.error)
+
+    async def _tick_loop(self) -> None:
         next_t = time.monotonic()
         while True:
             next_t += self.period_s
-            if self.clients:
+            ready = [c for c in self.clients if self._may_send(c)]
+            self.frames_skipped += len(self.clients) - len(ready)
+            if ready:
                 try:
-                    text = to_json(self.backend.frame())
+                    self.seq += 1
+                    text = to_json({**self.backend.frame(), 'seq': self.seq})
                 except Exception as exc:  # keep ticking; report once per failure
                     self.log(f'frame failed: {exc!r}')
                     text = None
                 if text:
-                    broadcast(self.clients, text)
+                    broadcast(ready, text)
                     self.frames_sent += 1
             await asyncio.sleep(max(0.0, next_t - time.monotonic()))
             if time.monotonic() - next_t > 1.0:   # fell far behind (suspended laptop): resync

@@ -133,6 +133,7 @@ class ConsoleNode(Node):
         if self.server_error:
             return ERROR, self.server_error, {'url': self.url()}
         values = {'url': self.url(), 'pages': len(self.server.clients), 'frames_sent': self.server.frames_sent,
+                  'frames_skipped_slow_page': self.server.frames_skipped,
                   'refused_requests': self.server.refused_requests, 'replay': self.replay,
                   'token_required': bool(self.p['token'])}
         if self.server.error:

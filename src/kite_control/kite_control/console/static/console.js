@@ -193,6 +193,7 @@
 
   function onFrame(f) {
     K.frames++; K.lastFrame = f; K.lastFrameAt = performance.now();
+    if (f.seq !== undefined && ws && ws.readyState === 1) ws.send('{"ack":' + f.seq + '}');   // flow control
     applyFlags(f);
     const t = f.t;
     const w = f.winch, g = f.glider, c = f.controller;
