@@ -33,7 +33,7 @@ def damaged(rng: random.Random, frame: bytes) -> bytes:
     return bytes(b)
 
 
-def run_fuzz(as_datagrams: bool, seed: int):
+def run_fuzz(as_datagrams: bool, seed: int, n_bad: int = N_BAD):
     """Returns (valid frames sent, valid frames decoded, counters)."""
     rng = random.Random(seed)
     w = Wire()
@@ -44,7 +44,7 @@ def run_fuzz(as_datagrams: bool, seed: int):
     sent = 0
     got = []
     chunk = bytearray()
-    for k in range(N_BAD):
+    for k in range(n_bad):
         bad = damaged(rng, templates[k % POOL])
         if as_datagrams:
             got += p.feed(bad, end_of_packet=True)
@@ -77,7 +77,7 @@ def test_fuzz_stream_no_crash_and_valid_frames_get_through():
 
 
 def test_fuzz_datagrams_no_crash_and_valid_frames_get_through():
-    sent, decoded, c = run_fuzz(as_datagrams=True, seed=11)
+    sent, decoded, c = run_fuzz(as_datagrams=True, seed=11, n_bad=20_000)  # the 100,000 run is the stream one
     assert decoded <= sent
     assert decoded / sent >= 0.99
-    assert c.truncated > 1000
+    assert c.truncated > 500
