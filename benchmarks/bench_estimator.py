@@ -44,7 +44,11 @@ DEPLOY_A, STORAGE_A, RETRIEVE_V = 15.0, 4.0, -18.0
 CABLE_MIN_M, CABLE_MAX_M = 80.0, 160.0
 PITCH_DEPLOY, PITCH_RETRIEVE = math.radians(20.0), math.radians(1.0)
 TARGET_LOAD_N = 150.0
-KINDS = ('lag', 'kalman')
+# the estimators compared: the thesis's lag filters with their defaults (smoothing for noisy data), the same
+# retuned as fast as this sim's noiseless encoder allows (a fairer baseline), and the Kalman filter
+FAST_LAG = {'position_tau_s': 0.002, 'derivative_tau_s': 0.01, 'speed_tau_s': 0.01, 'accel_tau_s': 0.03}
+VARIANTS = {'lag': ('lag', {}), 'lag_fast': ('lag', FAST_LAG), 'kalman': ('kalman', {})}
+KINDS = tuple(VARIANTS)
 
 
 def fly(scenario_name: str, duration_s: float, keep_samples: bool = False):
@@ -55,7 +59,7 @@ def fly(scenario_name: str, duration_s: float, keep_samples: bool = False):
     wp = sc.winch_params()
     m, st = wp.main, wp.storage
     ks = wp.storage_pulley_ratio / wp.drum_radius_empty_m
-    ests = {k: make_estimator(k, wp) for k in KINDS}
+    ests = {name: make_estimator(kind, wp, **settings) for name, (kind, settings) in VARIANTS.items()}
     cpu = {k: 0.0 for k in KINDS}
     rec = {'t': [], 'speed': [], 'tension': []}
     rec.update({f'{k}_{f}': [] for k in KINDS for f in ('speed', 'tension', 'valid')})
@@ -114,12 +118,30 @@ def fly(scenario_name: str, duration_s: float, keep_samples: bool = False):
     return sc, rec, cpu, cycles, plant
 
 
+def transient_mask(t, v, accel_mps2=5.0, half_window_s=0.3):
+    """Samples within 0.3 s of a true cable acceleration above 5 m/s^2: the relay's switches, where the
+    tether goes slack and snaps taut again (the sim's inelastic jerk steps the speed)."""
+    acc = np.gradient(v, t)
+    mask = np.zeros(t.size, dtype=bool)
+    for i in np.where(np.abs(acc) > accel_mps2)[0]:
+        lo, hi = np.searchsorted(t, [t[i] - half_window_s, t[i] + half_window_s])
+        mask[lo:hi] = True
+    return mask
+
+
 def evaluate(rec, cpu, kind):
     t = np.array(rec['t'])
     v, tn = np.array(rec['speed']), np.array(rec['tension'])
     ev, et = np.array(rec[f'{kind}_speed']), np.array(rec[f'{kind}_tension'])
-    ok = np.array(rec[f'{kind}_valid']) & (t > t[0] + 2.0)   # after the first 2 s (start transient)
+    # every sample after the first 2 s (the start transient), valid or not: a filter that flags itself
+    # invalid through a transient does not get to leave the transient out
+    ok = t > t[0] + 2.0
     out = estimation_errors(t[ok], v[ok], ev[ok], tn[ok], et[ok])
+    out['valid_fraction'] = float(np.mean(np.array(rec[f'{kind}_valid'])[ok]))
+    quiet = ok & ~transient_mask(t, v)
+    out['speed_rms_error_mps_quiet'] = rms(ev[quiet] - v[quiet])
+    out['tension_rms_error_n_quiet'] = rms(et[quiet] - tn[quiet])
+    out['speed_rms_error_mps_transients'] = rms(ev[ok & ~quiet] - v[ok & ~quiet])
     load = ok & (tn <= TARGET_LOAD_N) & (tn > 0.0)
     out['tension_rms_error_n_loads_to_150n'] = rms(et[load] - tn[load])
     out['tension_max_abs_error_n_loads_to_150n'] = float(np.max(np.abs(et[load] - tn[load])))
@@ -135,14 +157,16 @@ def main() -> int:
     ap.add_argument('--scenarios', nargs='+', default=['baseline', 'gusty'])
     ap.add_argument('--out', default=os.path.join('docs', 'benchmarks', 'estimator.json'))
     args = ap.parse_args()
-    results = {'what': 'estimator errors against the sim truth, same sample stream for both estimators',
+    results = {'what': 'estimator errors against the sim truth, one sample stream for all estimators',
+               'variants': {name: {'kind': kind, 'settings': st} for name, (kind, st) in VARIANTS.items()},
                'python': platform.python_version(), 'duration_s': args.duration, 'scenarios': {}}
     for name in args.scenarios:
         wall0 = time.perf_counter()
         sc, rec, cpu, cycles, plant = fly(name, args.duration)
         t = np.array(rec['t'])
         tn = np.array(rec['tension'])
-        scen = {'description': sc.raw.get('description', ''), 'pumping_cycles': cycles,
+        scen = {'description': sc.raw.get('description', ''), 'relay_cycles': cycles,
+                'transient_fraction': float(np.mean(transient_mask(t, np.array(rec['speed'])))),
                 'samples_per_s': len(t) / args.duration, 'true_tension_max_n': float(tn.max()),
                 'true_tension_mean_n': float(tn.mean()),
                 'true_speed_range_mps': [float(np.min(rec['speed'])), float(np.max(rec['speed']))],
@@ -151,6 +175,7 @@ def main() -> int:
             scen[kind] = evaluate(rec, cpu, kind)
         lag, kal = scen['lag'], scen['kalman']
         scen['kalman_speed_rms_over_lag'] = kal['speed_rms_error_mps'] / lag['speed_rms_error_mps']
+        scen['kalman_speed_rms_over_lag_fast'] = kal['speed_rms_error_mps'] / scen['lag_fast']['speed_rms_error_mps']
         scen['targets'] = {
             'kalman_speed_rms_le_third_of_lag': scen['kalman_speed_rms_over_lag'] <= 1.0 / 3.0,
             'kalman_delay_le_10ms': abs(kal['speed_delay_s']) <= 0.010,
@@ -162,7 +187,7 @@ def main() -> int:
               f"{scen['wall_s']:.0f} s wall")
         for kind in KINDS:
             r = scen[kind]
-            print(f"  {kind:6s} speed rms {r['speed_rms_error_mps']:.4f} m/s  "
+            print(f"  {kind:8s} speed rms {r['speed_rms_error_mps']:.4f} m/s  "
                   f"delay {1000 * r['speed_delay_s']:.1f} ms  tension rms {r['tension_rms_error_n']:.1f} N "
                   f"(loads <= 150 N: {r['tension_rms_error_n_loads_to_150n']:.1f} N)  "
                   f"{r['cpu_us_per_sample']:.0f} us/sample")

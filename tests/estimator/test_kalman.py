@@ -26,7 +26,9 @@ def test_constant_speed_ramp_converges_to_speed_and_tension():
     speed = np.array([o.cable_speed_mps for o in out])
     tension = np.array([o.tension_n for o in out])
     assert np.max(np.abs(speed[late] - r.speed_mps[late])) < 0.01
-    assert np.max(np.abs(tension[late] - 80.0)) < 2.0
+    # the tension follows from the encoder's quantised acceleration: a few N of ripple, no bias
+    assert np.sqrt(np.mean((tension[late] - 80.0) ** 2)) < 3.0 and np.max(np.abs(tension[late] - 80.0)) < 6.0
+    assert abs(np.mean(tension[late]) - 80.0) < 0.5
     length = np.array([o.cable_length_m for o in out])
     assert np.max(np.abs(length[late] - r.length_m[late])) < 2 * 2 * math.pi / COUNTS_PER_REV / K
     assert out[-1].valid and out[-1].estimator == 'kalman'

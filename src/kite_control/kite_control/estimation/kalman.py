@@ -37,7 +37,7 @@ KALMAN_SPECS = [
     ParamSpec('current_noise_a', 0.3, 'main current sensor noise (1 sigma per sample), A', 0.0, 50.0),
     ParamSpec('torque_noise_nm_sqrts', 0.02, 'unmodelled torque on the motor (white, density), N*m*sqrt(s)',
               0.0, 100.0),
-    ParamSpec('tension_walk_n_per_sqrts', 300.0, 'random walk of the tension (density), N/sqrt(s)', 0.01, 1e5),
+    ParamSpec('tension_walk_n_per_sqrts', 1000.0, 'random walk of the tension (density), N/sqrt(s)', 0.01, 1e5),
     ParamSpec('voltage_noise_v', 1.0, 'mismatch of V - R*i - K_e*omega (1 sigma); 0 = do not use voltage, V',
               0.0, 100.0),
     ParamSpec('current_range_a', 37.0, 'a current at or beyond this is the sensor saturated (1122: +-37.9 A), A',
@@ -55,6 +55,8 @@ KALMAN_SPECS = [
 ]
 
 SATURATED_SIGMA_A = 15.0       # uncertainty of a current beyond the sensor's range (up to the Sabertooth's 50 A)
+MAX_SPEED_JUMP_RADPS = 400.0   # a speed step up to this (2.5 m/s of cable) is taken as real, not a glitch
+COUNT_INTERVAL_S = 0.008       # the encoder's event interval (1047: 8 ms)
 REINIT_AFTER_REJECTS = 5       # consecutive rejected encoder events: the count jumped, start again from it
 HOLD_S = 0.03                  # no new encoder event for this long: run the filter up to the sample time
 CLOCK_LEAK_S_PER_S = 1e-4      # the device-to-receive clock offset may rise this fast (100 ppm clock drift);
@@ -85,7 +87,7 @@ class KalmanEstimator:
     def __init__(self, winch: WinchParams = THESIS_WINCH, encoder_noise_counts: float = 0.5,
                  current_noise_a: float = 0.3, current_range_a: float = 37.0,
                  voltage_max_current_a: float = 24.0, torque_noise_nm_sqrts: float = 0.02,
-                 tension_walk_n_per_sqrts: float = 300.0, voltage_noise_v: float = 1.0, gate_sigma: float = 6.0,
+                 tension_walk_n_per_sqrts: float = 1000.0, voltage_noise_v: float = 1.0, gate_sigma: float = 6.0,
                  max_late_s: float = 0.25, reset_gap_s: float = 1.0, current_tau_s: float = 0.02,
                  battery_tau_s: float = 0.5, storage_coupled: bool = True, valid_speed_sigma_radps: float = 20.0):
         self.winch = winch
@@ -129,7 +131,7 @@ class KalmanEstimator:
         self._dropped_in_row = 0
         self.stats = {'encoder_updates': 0, 'encoder_repeats': 0, 'encoder_late': 0, 'encoder_dropped_late': 0,
                       'encoder_rejected': 0, 'voltage_updates': 0, 'voltage_rejected': 0, 'reinits': 0,
-                      'current_saturated': 0}
+                      'current_saturated': 0, 'encoder_jumps': 0}
         for f in (self._main_i, self._storage_i, self._battery):
             f.reset()
         self._energy.reset()
@@ -189,13 +191,13 @@ class KalmanEstimator:
         n22 = p22 + q[2][2]
         self._P = [[n00, n01, n02], [n01, n11, n12], [n02, n12, n22]]
 
-    def _update(self, z: float, h: List[float], z_pred: float, r: float) -> bool:
+    def _update(self, z: float, h: List[float], z_pred: float, r: float, gate: bool = True) -> bool:
         """Scalar update in Joseph form; False (and no change) if the innovation fails the gate."""
         p = self._P
         ph = [p[i][0] * h[0] + p[i][1] * h[1] + p[i][2] * h[2] for i in range(3)]
         s = h[0] * ph[0] + h[1] * ph[1] + h[2] * ph[2] + r
         nu = z - z_pred
-        if nu * nu > self._gate2 * s:
+        if gate and nu * nu > self._gate2 * s:
             return False
         gain = [v / s for v in ph]
         self._x = [self._x[i] + gain[i] * nu for i in range(3)]
@@ -224,7 +226,7 @@ class KalmanEstimator:
                    [0.0, 0.0, INIT_TENSION_SIGMA_N ** 2]]
         self._recent_events.clear()
         self._recent_events.append((s.encoder_event_time_s, s.encoder_count))
-        self._t = s.encoder_event_time_s
+        self._t = self._t_enc = s.encoder_event_time_s
         self._offset, self._offset_t = s.t_s - s.encoder_event_time_s, s.t_s
         self._dropped_in_row = 0
         self._rejects = 0
@@ -281,6 +283,21 @@ class KalmanEstimator:
         if self._update(z, h, z_pred, r):
             self.stats['encoder_updates'] += 1
             self._rejects = 0
+            self._t_enc = max(self._t_enc, t_event)
+            return True
+        # too far from the prediction. A speed step the model cannot make (the tether snapping taut after
+        # slack: the sim's inelastic jerk) shows as a plausible speed change since the last good event: widen
+        # the speed and tension uncertainty and take the measurement. Anything bigger is rejected.
+        since = max(t_event - self._t_enc, COUNT_INTERVAL_S)
+        jump = abs(z - z_pred) / since
+        if t_event >= self._t and jump <= MAX_SPEED_JUMP_RADPS:
+            self._P[0][0] += (z - z_pred) ** 2
+            self._P[1][1] += (2.0 * jump) ** 2
+            self._P[2][2] += INIT_TENSION_SIGMA_N ** 2
+            self._update(z, h, z_pred, r, gate=False)
+            self.stats['encoder_jumps'] += 1
+            self._rejects = 0
+            self._t_enc = t_event
             return True
         self.stats['encoder_rejected'] += 1
         self._rejects += 1
