@@ -1,11 +1,12 @@
 """The driver (sim backend) as a real process over DDS, against a stand-in for the sim's hardware seam.
 
+The killed-controller case runs with the real sim node in test_driver_with_sim.py.
+
 The stand-in (seam.FakeSeam) publishes /hw/encoder and /hw/analog as kite_sim's sim node does and the
 tests watch /hw/servo, /winch/sensors and /diagnostics. Timing figures come from message stamps on the
 one machine clock (the driver stamps each HwServo when it computes it).
 """
 import os
-import signal
 import sys
 import time
 
@@ -16,13 +17,13 @@ sys.path.insert(0, os.path.dirname(__file__))
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue  # noqa: E402
 from rcl_interfaces.srv import SetParameters  # noqa: E402
-from seam import FakeSeam, InProcessCommander, command_publisher_cmd  # noqa: E402
+from seam import FakeSeam, InProcessCommander  # noqa: E402
 
 from kite_common.timeutil import stamp_to_s  # noqa: E402
 from kite_interfaces.msg import HwServo, WinchCommand, WinchSensors  # noqa: E402
 from kite_interfaces.srv import EStop  # noqa: E402
 
-from helpers.procs import Proc, start_node  # noqa: E402
+from helpers.procs import start_node  # noqa: E402
 from helpers.ros import Watcher  # noqa: E402
 
 pytestmark = pytest.mark.integration
@@ -82,34 +83,6 @@ def up_and_following(w, driver_factory, *params, commander=True):
     return proc, seam, cmd
 
 
-def test_killed_command_publisher_neutral_within_watchdog_plus_one_frame(watcher, driver_factory):
-    w = watcher
-    proc = driver_factory()
-    FakeSeam(w)
-    publisher = Proc(command_publisher_cmd(6.0, 0.0), name='cmd_publisher')
-    try:
-        assert wait_pulse(w, ACTIVE_PULSE, 20.0), proc.output() + publisher.output()
-        assert w.wait_for(lambda: w.count('/winch/command') > 10, 20.0), 'the watcher never saw the commands'
-        publisher.signal(signal.SIGKILL)          # the controller crashes
-        publisher.wait(5.0)
-        t_kill = time.time()
-        assert w.wait_for_message('/hw/servo', 5.0, lambda m: m.main_pulse_us == 1500.0
-                                  and stamp_to_s(m.header.stamp) >= t_kill) is not None
-        servo = list(w.messages['/hw/servo'])
-        last_active = max(i for i, m in enumerate(servo) if abs(m.main_pulse_us - ACTIVE_PULSE) < 0.5)
-        first = next(m for m in servo[last_active:] if m.main_pulse_us == 1500.0)
-        t_first = stamp_to_s(first.header.stamp)
-        last_cmd = max(t for t in (stamp_to_s(c.header.stamp) for c in w.messages['/winch/command']) if t <= t_first)
-        reaction = t_first - last_cmd
-        print(f'watchdog reaction: {reaction * 1000:.1f} ms after the last command')
-        assert WATCHDOG_S <= reaction <= WATCHDOG_S + FRAME_S + JITTER_S
-        sensors = w.wait_for_message('/winch/sensors', 5.0, lambda m: m.fault_flags & WinchSensors.FAULT_COMMAND_STALE)
-        assert sensors is not None and sensors.main_pulse_us == 1500.0
-        assert w.wait_for(lambda: driver_status(w, lambda s: 'command stale' in s.message) is not None, 5.0)
-    finally:
-        publisher.stop()
-
-
 def test_estop_neutral_within_one_frame_latched_and_rearm(watcher, driver_factory):
     w = watcher
     proc, seam, cmd = up_and_following(w, driver_factory)
@@ -137,17 +110,13 @@ def test_estop_neutral_within_one_frame_latched_and_rearm(watcher, driver_factor
     resp = w.call(EStop, '/winch_driver/estop', EStop.Request(rearm=True, origin='test'), 10.0)
     assert resp.success, resp.message
     assert wait_pulse(w, ACTIVE_PULSE, 5.0) is not None
-
-
-def test_bad_parameter_refused_with_reason_node_keeps_running(watcher, driver_factory):
-    w = watcher
-    proc, seam, cmd = up_and_following(w, driver_factory)
+    # a bad run-time parameter is refused with the reason; the node keeps running
     req = SetParameters.Request(parameters=[Parameter(name='watchdog_timeout_s', value=ParameterValue(
         type=ParameterType.PARAMETER_DOUBLE, double_value=5.0))])
-    resp = w.call(SetParameters, '/winch_driver/set_parameters', req, 10.0)
-    result = resp.results[0]
+    result = w.call(SetParameters, '/winch_driver/set_parameters', req, 10.0).results[0]
     assert not result.successful
-    assert 'watchdog_timeout_s' in result.reason and '5' in result.reason and '0.5' in result.reason
+    # rclpy checks the descriptor range first: 'Parameter watchdog_timeout_s out of range Min: 0.02, Max: 0.5, ...'
+    assert all(word in result.reason for word in ('watchdog_timeout_s', '5.0', '0.02', '0.5')), result.reason
     n = w.count('/hw/servo')
     assert w.wait_for(lambda: w.count('/hw/servo') > n + 5, 5.0) and proc.alive()
     assert w.last('/hw/servo').main_pulse_us == ACTIVE_PULSE
