@@ -14,6 +14,7 @@ import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, NavSatFix, NavSatStatus
 from std_msgs.msg import Header
 
@@ -74,8 +75,9 @@ class BridgeNode(Node):
         self.bridge = Bridge(settings, self._publish, self._report_error)
         if self.bridge.conn.config_error:  # the node stays up, without a link, and says why
             self.get_logger().error(f'no MAVLink connection: {self.bridge.conn.config_error}')
-        self.create_subscription(PitchSetpoint, '/glider/pitch_setpoint', self._on_pitch, STREAM)
-        self.create_subscription(WinchState, '/winch/state', self._on_winch, STREAM)
+        # best effort: matches reliable and best-effort publishers alike; only the latest value matters
+        self.create_subscription(PitchSetpoint, '/glider/pitch_setpoint', self._on_pitch, qos_profile_sensor_data)
+        self.create_subscription(WinchState, '/winch/state', self._on_winch, qos_profile_sensor_data)
         self.create_service(ReleaseCable, '/mavlink_bridge/release_cable', self._on_release,
                             callback_group=MutuallyExclusiveCallbackGroup())
         self.diagnostics = Diagnostics(self, self._diag_report, hardware_id=settings.fcu_url)
