@@ -1,9 +1,15 @@
 """Controller benchmark: Table 6.4 reproduced by `kite sim` (AUTO, the thesis's heuristic), and
 ADAPTIVE against AUTO at 20, 22, 25 and 28 m/s (gear 2, the thesis-6.4c settings for AUTO).
 
+Then the full graph as processes (sim, driver, estimator, controller) at control_rate_hz 50 and 100:
+the controller's own sensor-to-command latency (p50, p99: command time minus the sensor stamp of the
+/winch/state it used, so it includes the wait for the next control tick) and its achieved rate,
+read from its /diagnostics.
+
 Writes docs/benchmarks/controller.json. Run from the repo root with env.sh sourced:
     python benchmarks/bench_controller.py [--duration S] [--jobs N] [--estimators lag,kalman]
-Each run is a headless kite_control.batch.run (deterministic for the scenario's seeds).
+    python benchmarks/bench_controller.py --latency-only      (merges the latency figures in)
+Each sweep run is a headless kite_control.batch.run (deterministic for the scenario's seeds).
 """
 from __future__ import annotations
 
@@ -31,8 +37,47 @@ def _one(job):
     t0 = time.perf_counter()
     s = run(scenario, duration, overrides).summary
     out = {k: s.get(k) for k in KEYS}
+    from kite_sim.scenario import load_scenario
+    out['sim_step_s'] = load_scenario(scenario, list(overrides)).raw['sim']['step_s']
     out.update(scenario=scenario, overrides=list(overrides), wall_s=time.perf_counter() - t0)
     return out
+
+
+def latency(rate_hz: float, seconds: float = 20.0) -> dict:
+    """Full graph for `seconds`; the controller's diagnostics values at the end."""
+    import sys
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'tests'))
+    os.environ.setdefault('ROS_DOMAIN_ID', str(10 + os.getpid() % 90))
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from helpers.procs import start_node
+    from helpers.ros import Watcher
+    procs = [start_node('kite_sim', 'sim', '-p', 'scenario:=thesis-6.2', '-p', 'start_airborne:=true',
+                        '-p', 'mavlink_url:=udpout:127.0.0.1:14998'),
+             start_node('kite_winch_driver', 'winch_driver'),
+             start_node('kite_control', 'estimator', '-p', 'estimator:=lag'),
+             start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', 'require_autopilot:=false',
+                        '-p', f'control_rate_hz:={rate_hz}')]
+    w = Watcher('bench_controller')
+    try:
+        w.subscribe(DiagnosticArray, '/diagnostics')
+        w.wait_for_node('controller', 60.0)
+        time.sleep(seconds)          # a measurement window, not a synchronisation
+        found = w.wait_for_message('/diagnostics', 10.0, where=lambda m: any(
+            st.name.endswith('controller') and any(kv.key == 'latency_p99_ms' for kv in st.values)
+            for st in m.status))
+        if found is None:
+            return {'control_rate_hz_set': rate_hz, 'error': 'no controller diagnostics with latency'}
+        st = next(st for st in found.status if st.name.endswith('controller'))
+        vals = {kv.key: kv.value for kv in st.values}
+        return {'control_rate_hz_set': rate_hz, 'window_s': seconds,
+                'latency_p50_ms': float(vals['latency_p50_ms']), 'latency_p99_ms': float(vals['latency_p99_ms']),
+                'control_rate_hz_achieved': float(vals.get('control_rate_hz', 'nan')), 'mode': vals.get('mode')}
+    finally:
+        w.close()
+        for p in reversed(procs):
+            p.stop()
 
 
 def main() -> int:
@@ -41,7 +86,17 @@ def main() -> int:
     ap.add_argument('--jobs', type=int, default=2)
     ap.add_argument('--estimators', default='lag,kalman')
     ap.add_argument('--out', default='docs/benchmarks/controller.json')
+    ap.add_argument('--latency-only', action='store_true', help='only the full-graph latency, merged into --out')
+    ap.add_argument('--no-latency', action='store_true')
     a = ap.parse_args()
+    if a.latency_only:
+        doc = json.load(open(a.out, encoding='utf-8')) if os.path.exists(a.out) else {}
+        doc['latency'] = [latency(r) for r in (50.0, 100.0)]
+        doc['latency_load_average'] = os.getloadavg()
+        with open(a.out, 'w', encoding='utf-8') as f:
+            json.dump(doc, f, indent=1, default=str)
+        print(json.dumps(doc['latency'], indent=1))
+        return 0
     ests = [e for e in a.estimators.split(',') if e]
     jobs = [(sc, a.duration, []) for sc, *_ in THESIS_ROWS]
     for est in ests:
@@ -69,6 +124,9 @@ def main() -> int:
     doc = {'what': 'kite sim runs of the controller: Table 6.4 rows (AUTO) and ADAPTIVE vs AUTO, gear 2',
            'duration_s': a.duration, 'machine': f'{platform.machine()} {os.cpu_count()} cpu',
            'wall_s': time.perf_counter() - t0, 'table_6_4': thesis, 'adaptive_vs_auto': sweep}
+    if not a.no_latency:
+        doc['latency'] = [latency(r) for r in (50.0, 100.0)]
+        doc['latency_load_average'] = os.getloadavg()
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
     with open(a.out, 'w', encoding='utf-8') as f:
         json.dump(doc, f, indent=1, default=str)

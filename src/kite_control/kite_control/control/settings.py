@@ -45,7 +45,8 @@ class ControllerSettings:
     # hard limits, every mode
     cable_hard_min_m: float = _f(10.0, 'hard minimum cable length: no reel-in below, m', 0.0, 2000.0)
     cable_hard_max_m: float = _f(450.0, 'hard maximum cable length: no pay-out above, m', 1.0, 2000.0)
-    main_current_peak_a: float = _f(29.0, 'main drive peak current limit, A', 1.0, 60.0)
+    main_current_peak_a: float = _f(29.0, 'main drive peak current limit, A (Table 6.3); the driver trips at its '
+                                    'own 29 A: lower this for a margin', 1.0, 60.0)
     main_current_cont_a: float = _f(12.5, 'main drive continuous (rms, I^2 t) current limit, A', 1.0, 60.0)
     thermal_time_constant_s: float = _f(600.0, 'time constant of the I^2 t (rms) current filter, s', 1.0, 7200.0)
     tension_margin_n: float = _f(5.0, 'tension margin above zero: below it the winch stops pulling, N',
