@@ -132,3 +132,39 @@ def test_phidget_backend_without_devices_fails_configure_clearly_and_keeps_runni
     resp = w.call(EStop, '/winch_driver/estop', EStop.Request(rearm=False, origin='test'), 10.0)
     assert resp.success and 'not configured' in resp.message
     assert proc.alive()
+
+
+def test_lifecycle_configure_activate_deactivate_cleanup(watcher, driver_factory):
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState, GetState
+    w = watcher
+    proc = driver_factory('autostart:=false')
+    FakeSeam(w)
+    cmd = InProcessCommander(w)
+    assert w.wait_for_node('winch_driver', 20.0), proc.output()
+
+    def change(tid):
+        return w.call(ChangeState, '/winch_driver/change_state',
+                      ChangeState.Request(transition=Transition(id=tid)), 15.0).success
+
+    def state():
+        return w.call(GetState, '/winch_driver/get_state', GetState.Request(), 10.0).current_state.label
+
+    assert state() == 'unconfigured'
+    assert w.count('/hw/servo') == 0                 # nothing opened, nothing written
+    assert change(Transition.TRANSITION_CONFIGURE) and state() == 'inactive'
+    t = time.time()
+    inactive = w.wait_for_message('/hw/servo', 5.0, lambda m: stamp_to_s(m.header.stamp) >= t)
+    assert inactive is not None and not inactive.engaged and inactive.main_pulse_us == 1500.0
+    assert change(Transition.TRANSITION_ACTIVATE) and state() == 'active'
+    assert wait_pulse(w, ACTIVE_PULSE, 10.0) is not None and w.last('/hw/servo').engaged
+    assert change(Transition.TRANSITION_DEACTIVATE) and state() == 'inactive'
+    t = time.time()
+    assert w.wait_for_message('/hw/servo', 5.0, lambda m: m.main_pulse_us == 1500.0
+                              and stamp_to_s(m.header.stamp) >= t) is not None
+    assert change(Transition.TRANSITION_CLEANUP) and state() == 'unconfigured'
+    n = w.count('/hw/servo')
+    last = w.last('/hw/servo')
+    assert last.main_pulse_us == 1500.0 and not last.engaged       # close(): neutral, disengaged
+    assert not w.wait_for(lambda: w.count('/hw/servo') > n, 0.3)   # nothing more is written while closed
+    cmd.on = False

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import Any, Mapping, Optional
 
+from rclpy.duration import Duration
+
 from kite_common.params import ParamSpec
 from kite_common.qos import STREAM
 from kite_interfaces.msg import HwAnalog, HwEncoder, HwServo
@@ -73,6 +75,11 @@ class SimBackend(Backend):
     def close(self) -> None:
         self._engaged = False
         self._publish(NEUTRAL_US, NEUTRAL_US)
+        if self._pub is not None:
+            try:  # let the last (disengaged) frame reach the sim before the publisher goes
+                self._pub.wait_for_all_acked(Duration(seconds=0.5))
+            except Exception:
+                pass
         if self._node is not None:
             for sub in self._subs:
                 self._node.destroy_subscription(sub)
