@@ -10,9 +10,8 @@ G = 9.80665
 
 
 def test_quaternion_norm_stays_unit_over_10_minutes():
-    # gusty: white noise on N/E/D and gusts keep the attitude moving in all three axes. Coarser model
-    # check: a 40 ms step (the default is 20 ms) keeps 10 simulated minutes inside the test budget.
-    plant = Plant(load_scenario('gusty', ['sim.step_s=0.04']))
+    # gusty: white noise on N/E/D and gusts keep the attitude moving in all three axes
+    plant = Plant(load_scenario('gusty'))
     plant.set_pulses(1500, 1500)
     worst, rolls = 0.0, []
     while plant.t < 600.0 - 1e-9:
@@ -57,18 +56,20 @@ def test_without_aerodynamics_the_released_glider_falls_at_g():
     assert tr.ground_velocity_mps[2] == pytest.approx(G * 2.0, rel=1e-6)   # NED: down positive
 
 
-def _run_60s(step_s):
-    sc = load_scenario('baseline', ['sim.start=airborne', f'sim.step_s={step_s}', 'glider.pitch_setpoint_deg=10'])
+def _run_60s(step_s=None):
+    extra = [] if step_s is None else [f'sim.step_s={step_s}']
+    sc = load_scenario('baseline', ['sim.start=airborne', 'glider.pitch_setpoint_deg=10'] + extra)
     plant = Plant(sc)
     plant.set_pulses(1620, 1560)   # paying out against the glider's pull, storage holding
     plant.step(60.0)
     tr, e = plant.truth(), plant.energies()
-    return {'length': tr.cable_length_m, 'height': tr.height_m, 'tension': tr.tension_n,
-            'mech_j': e['mech_in_j'], 'elec_j': e['elec_generated_j']}
+    return plant.step_s, {'length': tr.cable_length_m, 'height': tr.height_m, 'tension': tr.tension_n,
+                          'mech_j': e['mech_in_j'], 'elec_j': e['elec_generated_j']}
 
 
 def test_halving_the_step_changes_a_60s_result_by_less_than_0_1_percent():
-    coarse, fine = _run_60s(0.02), _run_60s(0.01)
+    default_step, coarse = _run_60s()              # the scenario's default step
+    _, fine = _run_60s(default_step / 2)
     assert coarse['length'] > 120.0 and coarse['mech_j'] > 1000.0   # it really paid out under load
     for key in coarse:
         assert coarse[key] == pytest.approx(fine[key], rel=1e-3), key

@@ -73,6 +73,15 @@ class GliderParams:
         """1 / (pi e AR) of the drag polar."""
         return 1.0 / (math.pi * self.oswald * self.aspect_ratio)
 
+    @cached_property
+    def coeffs(self) -> tuple:
+        """Everything aero_body reads, as one tuple (one lookup in the hot loop instead of ~40)."""
+        return (self.chord_m, self.span_m, 0.5 * RHO_KG_M3 * self.area_m2, self.cl0, self.cl_alpha, self.cl_flap,
+                self.cl_elev, self.cl_q, self.cl_mind, self.cd0, self.k_induced, self.cd_flap, self.cd_elev,
+                self.cd_ail, self.cd_rud, self.cy_beta, self.cy_ail, self.cy_rud, self.cl_beta, self.cl_ail_roll,
+                self.cl_rud_roll, self.cl_p, self.cl_r, self.cm0, self.cm_alpha, self.cm_flap, self.cm_elev,
+                self.cm_q, self.cn_beta, self.cn_ail, self.cn_rud, self.cn_p, self.cn_r)
+
 
 # Thesis Chapters 4-6: the Aerosonde with the empty mass 8.5 kg and its inertias (Table 5.1).
 AEROSONDE = GliderParams(label='aerosonde (AeroSim, 8.5 kg, thesis Table 5.1)', mass_kg=8.5,
@@ -116,27 +125,29 @@ def aero_body(g: GliderParams, u: float, v: float, w: float, p: float, q: float,
     bt = -BETA_MAX if beta < -BETA_MAX else (BETA_MAX if beta > BETA_MAX else beta)
     vr = V_MIN if va < V_MIN else (V_MAX if va > V_MAX else va)
     in_range = a == alpha and bt == beta and vr == va
+    (chord, span, half_rho_s, cl0, cl_a, cl_f, cl_e, cl_q, cl_mind, cd0, k_ind, cd_f, cd_e, cd_a, cd_r,
+     cy_b, cy_a, cy_r, croll_b, croll_a, croll_r, croll_p, croll_r_rate, cm0, cm_a, cm_f, cm_e, cm_q,
+     cn_b, cn_a, cn_r, cn_p, cn_rr) = g.coeffs
     inv2v = 0.5 / vr
-    qc = q * g.chord_m * inv2v
-    pb = p * g.span_m * inv2v
-    rb = r * g.span_m * inv2v
-    cl = g.cl0 + g.cl_alpha * a + g.cl_flap * flap + g.cl_elev * elev + g.cl_q * qc
-    dcl = cl - g.cl_mind
-    cd = (g.cd0 + dcl * dcl * g.k_induced + g.cd_flap * abs(flap)
-          + g.cd_elev * abs(elev) + g.cd_ail * abs(ail) + g.cd_rud * abs(rud))
+    qc = q * chord * inv2v
+    pb = p * span * inv2v
+    rb = r * span * inv2v
+    cl = cl0 + cl_a * a + cl_f * flap + cl_e * elev + cl_q * qc
+    dcl = cl - cl_mind
+    cd = cd0 + dcl * dcl * k_ind + cd_f * abs(flap) + cd_e * abs(elev) + cd_a * abs(ail) + cd_r * abs(rud)
     if spoiler:
         cl *= 1.0 - spoiler   # thesis 5.3 spoilers
         cd *= 1.0 + spoiler
-    cy = g.cy_beta * bt + g.cy_ail * ail + g.cy_rud * rud
-    qs = 0.5 * RHO_KG_M3 * va2 * g.area_m2
+    cy = cy_b * bt + cy_a * ail + cy_r * rud
+    qs = half_rho_s * va2
     lift, drag, side = qs * cl, qs * cd, qs * cy
     ca, sa, cb = cos(alpha), sin(alpha), cos(beta)
     # wind axes -> body axes (drag along -airspeed, lift perpendicular in the x-z plane)
     fx = -drag * ca * cb - side * ca * sb + lift * sa
     fy = -drag * sb + side * cb
     fz = -drag * sa * cb - side * sa * sb - lift * ca
-    c_roll = g.cl_beta * bt + g.cl_ail_roll * ail + g.cl_rud_roll * rud + g.cl_p * pb + g.cl_r * rb
-    c_m = g.cm0 + g.cm_alpha * a + g.cm_flap * flap + g.cm_elev * elev + g.cm_q * qc
-    c_n = g.cn_beta * bt + g.cn_ail * ail + g.cn_rud * rud + g.cn_p * pb + g.cn_r * rb
-    qsb = qs * g.span_m
-    return fx, fy, fz, qsb * c_roll, qs * g.chord_m * c_m, qsb * c_n, va, alpha, beta, lift, in_range
+    c_roll = croll_b * bt + croll_a * ail + croll_r * rud + croll_p * pb + croll_r_rate * rb
+    c_m = cm0 + cm_a * a + cm_f * flap + cm_e * elev + cm_q * qc
+    c_n = cn_b * bt + cn_a * ail + cn_r * rud + cn_p * pb + cn_rr * rb
+    qsb = qs * span
+    return fx, fy, fz, qsb * c_roll, qs * chord * c_m, qsb * c_n, va, alpha, beta, lift, in_range

@@ -84,7 +84,7 @@ def _text(v) -> Optional[str]:
 # section -> key -> (default, check). Units are in the key names; README.md documents each.
 SCHEMA: Dict[str, Dict[str, tuple]] = {
     '': {'description': ('', _text), 'duration_s': (300.0, _num(0.1, 1e6))},
-    'sim': {'step_s': (0.02, _num(1e-5, 0.05)), 'motor_model': ('quasi_static', _choice(*MOTOR_MODELS)),
+    'sim': {'step_s': (0.04, _num(1e-5, 0.05)), 'motor_model': ('quasi_static', _choice(*MOTOR_MODELS)),
             'start': ('ground', _choice('ground', 'airborne'))},
     'wind': {'speed_mps': (22.0, _num(0.0, 60.0)), 'noise_psd': ([0.0, 0.0, 0.0], _triple),
              'noise_sample_s': (0.04, _num(1e-3, 10.0)), 'ramp_to_mps': (None, _num(0.0, 60.0, nullable=True)),

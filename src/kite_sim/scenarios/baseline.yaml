@@ -3,7 +3,7 @@
 description: steady 22 m/s, chain gear 3.43, Aerosonde on the ground, light sensor noise
 duration_s: 300
 sim:
-  step_s: 0.02
+  step_s: 0.04
   motor_model: quasi_static
   start: ground
 wind:

@@ -3,7 +3,7 @@
 description: 22 m/s with white noise on N/E/D (thesis 6.9) and two gusts, airborne start
 duration_s: 300
 sim:
-  step_s: 0.02
+  step_s: 0.04
   start: airborne
 wind:
   speed_mps: 22

@@ -5,7 +5,7 @@
 description: thesis Table 6.4 - 22 m/s, gear 2, retrieve 3 A, deploy 25 A, retrieve pitch -3 deg
 duration_s: 300
 sim:
-  step_s: 0.02
+  step_s: 0.04
   start: airborne
 wind:
   speed_mps: 22

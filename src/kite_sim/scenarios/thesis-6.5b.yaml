@@ -5,7 +5,7 @@
 description: thesis Table 6.4 - 20 m/s, gear 2, retrieve 5 A, deploy 20 A, retrieve pitch 1 deg
 duration_s: 300
 sim:
-  step_s: 0.02
+  step_s: 0.04
   start: airborne
 wind:
   speed_mps: 20

@@ -101,6 +101,7 @@ class SimNode(Node):
         self._counts = {'encoder': 0, 'analog': 0, 'truth': 0, 'servo': 0, 'servo_refused': 0, 'resets': 0}
         self._start_s = time.monotonic()
         self._sim_t0 = 0.0
+        self._work_max_s = {}
 
         self.pub_encoder = self.create_publisher(HwEncoder, '/hw/encoder', STREAM)
         self.pub_analog = self.create_publisher(HwAnalog, '/hw/analog', STREAM)
@@ -179,6 +180,18 @@ class SimNode(Node):
     def _on_step(self, info: TimerInfo) -> None:
         verdict = self.schedule.record(info.expected_call_time.nanoseconds, self._steady.now().nanoseconds)
         now = time.monotonic()
+        try:
+            self._step(verdict, now)
+        finally:
+            self._worked('step', now)
+
+    def _worked(self, kind: str, t0: float) -> None:
+        """Longest callback of each kind: what a late step waited behind (shown on /diagnostics)."""
+        dt = time.monotonic() - t0
+        if dt > self._work_max_s.get(kind, 0.0):
+            self._work_max_s[kind] = dt
+
+    def _step(self, verdict, now: float) -> None:
         if self.plant is None:
             return  # no plant, no autopilot: the link stays silent
         try:
@@ -219,15 +232,18 @@ class SimNode(Node):
     def _on_analog(self) -> None:
         if self.plant is None:
             return
+        t0 = time.monotonic()
         a = self.plant.analog()
         self.pub_analog.publish(HwAnalog(header=self._header(), main_current_ratio=float(a.main_current_ratio),
                                          storage_current_ratio=float(a.storage_current_ratio),
                                          battery_sensor_v=float(a.battery_sensor_v)))
         self._counts['analog'] += 1
+        self._worked('analog', t0)
 
     def _on_truth(self) -> None:
         if self.plant is None:
             return
+        t0 = time.monotonic()
         truth = self.plant.truth()
         msg = fill_truth(SimTruth(header=self._header()), truth)
         # the pulses as this node last received them, aged in wall time since the message arrived
@@ -242,6 +258,7 @@ class SimNode(Node):
             msg.active_faults = self._faults
         self.pub_truth.publish(msg)
         self._counts['truth'] += 1
+        self._worked('truth', t0)
 
     def _on_servo(self, msg: HwServo) -> None:
         try:
@@ -298,6 +315,7 @@ class SimNode(Node):
     # ---- diagnostics -----------------------------------------------------------------------
     def _report(self):
         values = dict(self.schedule.summary())
+        values.update({f'{k}_callback_max_ms': round(v * 1e3, 2) for k, v in self._work_max_s.items()})
         values.update({'encoder_events_published': self._counts['encoder'],
                        'analog_published': self._counts['analog'], 'truth_published': self._counts['truth'],
                        'servo_received': self._counts['servo'], 'servo_refused': self._counts['servo_refused'],
@@ -327,6 +345,8 @@ class SimNode(Node):
     def before_exit(self) -> None:
         # stderr, not the logger: after SIGINT the context (and /rosout) is already shut down
         print('[sim] step schedule: ' + ', '.join(f'{k}={v}' for k, v in self.schedule.summary().items()),
+              file=sys.stderr, flush=True)
+        print('[sim] longest callbacks: ' + ', '.join(f'{k}={v * 1e3:.2f} ms' for k, v in self._work_max_s.items()),
               file=sys.stderr, flush=True)
         self._link.close()
 
