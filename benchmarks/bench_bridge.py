@@ -22,6 +22,7 @@ os.environ.setdefault('ROS_DOMAIN_ID', str(10 + os.getpid() % 90))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 from autopilot import FakeAutopilot, free_udp_port  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from mavpeer import Wire  # noqa: E402
 
 from kite_common.qos import LATCHED, STREAM  # noqa: E402
@@ -146,6 +147,7 @@ def main() -> int:
     w = Watcher('bench_bridge')
     w.subscribe(GliderState, '/glider/state', STREAM)
     w.subscribe(LinkStatus, '/glider/link', LATCHED)
+    w.subscribe(DiagnosticArray, '/diagnostics')
     ap = None
     results = {}
     try:
@@ -156,6 +158,12 @@ def main() -> int:
         results['telemetry_50hz'] = telemetry_latency(w, ap, 50.0, 20.0)
         results['telemetry_200hz'] = telemetry_latency(w, ap, 200.0, 10.0)
         results['setpoint'] = setpoint_latency(w, ap)
+        t_end = time.monotonic()
+        wait_for(lambda: w.arrivals['/diagnostics'] and w.arrivals['/diagnostics'][-1] > t_end + 1.0, 5)
+        diag = {kv.key: kv.value for m in w.messages['/diagnostics'][-3:] for st in m.status
+                if st.name.endswith('mavlink_bridge') for kv in st.values}
+        results['bridge_counters'] = {k: diag.get(k) for k in ('messages_received', 'rate_limited', 'bad_crc',
+                                                               'bad_frames', 'handler_errors', 'setpoints_sent')}
     finally:
         if ap:
             ap.close()

@@ -127,9 +127,11 @@ def test_dispatcher_registry_unhandled_errors_and_rate_cap():
     assert d.dispatch(wire_roundtrip(mavlink.MAVLink_timesync_message(1, 2)), ctx, 0.0) == set()
     assert d.handler_errors == 1 and 'ZeroDivisionError' in d.last_error
     att = wire_roundtrip(mavlink.MAVLink_attitude_message(1, 0, 0, 0, 0, 0, 0))
-    outs = [d.dispatch(att, ctx, 1.0 + k * 0.01) for k in range(10)]  # 100 Hz into a 10 Hz cap
-    assert outs[0] == {'imu', 'state'} and sum(1 for o in outs if o) == 1
-    assert ctx.counters.rate_limited == 9
+    outs = [d.dispatch(att, ctx, 1.0 + k * 0.001) for k in range(10)]  # a burst of 10 in 10 ms
+    assert outs[0] == {'imu', 'state'} and sum(1 for o in outs if o) == 2  # 10 Hz x 0.2 s burst allowance
+    outs = [d.dispatch(att, ctx, 2.0 + k * 0.01) for k in range(1000)]  # 10 s of a 100 Hz flood
+    assert 95 <= sum(1 for o in outs if o) <= 105  # held to 10 Hz on average
+    assert ctx.counters.rate_limited == 8 + 1000 - sum(1 for o in outs if o)
 
 
 def test_quat_from_euler_roundtrip():

@@ -1,15 +1,15 @@
 """One reader loop hands each decoded message to the one handler registered for its type (plain Python).
 
 Handlers update the shared BridgeContext and name the ROS outputs that changed. Under a flood a type's
-outputs are capped at max_rate_hz (its state is still updated), so a chattering autopilot cannot
-swamp the ROS graph.
+outputs are capped at max_rate_hz on average, with bursts of max_rate_hz * burst_s allowed (its state is
+still updated), so a chattering autopilot cannot swamp the ROS graph.
 """
 from __future__ import annotations
 
 import threading
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Callable, Dict, Optional
+from typing import Callable, Dict, Optional, Tuple
 
 from kite_control.mavlink.counters import Counters
 from kite_control.mavlink.handlers import HANDLERS
@@ -39,10 +39,13 @@ class BridgeContext:
 
 
 class Dispatcher:
-    def __init__(self, handlers: Optional[Dict[str, Handler]] = None, max_rate_hz: float = 100.0):
+    def __init__(self, handlers: Optional[Dict[str, Handler]] = None, max_rate_hz: float = 100.0,
+                 burst_s: float = 0.2):
         self._handlers: Dict[str, Handler] = dict(HANDLERS if handlers is None else handlers)
-        self.min_interval_s = 1.0 / max_rate_hz
-        self._last_out: Dict[str, float] = {}
+        # a token bucket per type: bursts from a jittery radio pass, a sustained flood is held to the rate
+        self.max_rate_hz = max_rate_hz
+        self.burst = max(1.0, max_rate_hz * burst_s)
+        self._bucket: Dict[str, Tuple[float, float]] = {}  # type -> (tokens, time)
         self.by_type: Counter = Counter()
         self.unhandled = 0
         self.handler_errors = 0
@@ -69,9 +72,11 @@ class Dispatcher:
             return set()
         if not outputs or outputs <= UNCAPPED:
             return outputs or set()
-        last = self._last_out.get(mtype)
-        if last is not None and now_s - last < self.min_interval_s:
+        tokens, last = self._bucket.get(mtype, (self.burst, now_s))
+        tokens = min(self.burst, tokens + (now_s - last) * self.max_rate_hz)
+        if tokens < 1.0:
+            self._bucket[mtype] = (tokens, now_s)
             ctx.counters.rate_limited += 1
             return outputs & UNCAPPED
-        self._last_out[mtype] = now_s
+        self._bucket[mtype] = (tokens - 1.0, now_s)
         return outputs
