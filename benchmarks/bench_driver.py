@@ -66,6 +66,13 @@ class Commander:
         return t
 
 
+def cpu_seconds(pid):
+    """User + system CPU time of a process, s (Linux /proc)."""
+    with open(f'/proc/{pid}/stat') as f:
+        fields = f.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
 def wait(pred, timeout):
     end = time.monotonic() + timeout
     while time.monotonic() < end:
@@ -93,6 +100,7 @@ def bench_process():
             cmd.send(1.0)
             time.sleep(0.02)
         sent = []
+        cpu0 = cpu_seconds(driver.pid)
         n_servo0, n_sens0, enc0 = w.count('/hw/servo'), w.count('/winch/sensors'), seam.position
         t_start = time.monotonic()
         i = 0
@@ -102,6 +110,7 @@ def bench_process():
             i += 1
             time.sleep(0.02 + random.uniform(0.0, 0.007))
         duration = time.monotonic() - t_start
+        cpu = cpu_seconds(driver.pid) - cpu0
         time.sleep(0.1)
         servo = list(w.messages['/hw/servo'])[n_servo0:]
         arrivals = list(w.arrivals['/hw/servo'])[n_servo0:]
@@ -129,6 +138,7 @@ def bench_process():
             'duration_s': round(duration, 2), 'encoder_events_sent': encoder_sent,
             'winch_sensors_messages': len(sensors), 'distinct_encoder_events_published': len(events),
             'rate_hz': round(len(sensors) / duration, 1),
+            'driver_cpu_percent_of_one_core': round(100.0 * cpu / duration, 1),
             'encoder_event_coverage': round(len(events) / max(1, encoder_sent), 4)}
         # --- C: watchdog reaction after the commands stop
         wd = []
@@ -241,6 +251,8 @@ def render(r):
          f"= {s['encoder_event_coverage']})",
          'encoder events <= 125 Hz (1047, 8 ms); DESIGN.md asks >= 100 Hz in sim; the stand-in seam is '
          'itself a Python timer, its achieved rate is the ceiling'),
+        ('driver process CPU while doing this (sensors + 50 Hz commands + frames)',
+         f"{s['driver_cpu_percent_of_one_core']} % of one core", 'the 2-core machine it shares'),
         (f"watchdog: last command -> first neutral frame, p50 / p99 / max ({wd['n']} trials)", _ms(wd),
          "timeout 100 ms + one 20 ms frame; diff_drive_controller's default is 500 ms"),
         (f"e-stop: service call -> first neutral frame, p50 / p99 / max ({es['n']} trials)", _ms(es),
