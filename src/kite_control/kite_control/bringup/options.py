@@ -65,4 +65,7 @@ def apply_options(profile: Profile, record_dir: Optional[str] = None, console_po
 def console_url(profile: Profile, default_port: int = 8080) -> Optional[str]:
     if not profile.has('console'):
         return None
-    return f"http://localhost:{profile.node('console').parameters.get('port', default_port)}/"
+    port = profile.node('console').parameters.get('port', default_port)
+    if port == 0:
+        return 'http://localhost:<free port> (port 0: see the console\'s /diagnostics)'
+    return f"http://localhost:{port}/"

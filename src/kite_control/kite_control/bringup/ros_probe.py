@@ -48,7 +48,23 @@ class GraphProbe:
         r = self.call(GetState, f'/{node_name}/get_state', GetState.Request(), timeout_s)
         return int(r.current_state.id) if r is not None else -1
 
-    def configure_and_activate(self, node_name: str, timeout_s: float = 15.0) -> bool:
+    def wait_recorded(self, node_name: str, recorder: str, timeout_s: float) -> List[str]:
+        """Wait until `recorder` subscribes to every topic node_name publishes (so a recording has
+        the node's first message); returns the topics still not recorded at the deadline."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            rclpy.spin_once(self.node, timeout_sec=0.05)
+            try:
+                topics = [t for t, _ in self.node.get_publisher_names_and_types_by_node(node_name, '/')]
+            except Exception:  # the node left the graph
+                return []
+            waiting = [t for t in topics if t not in ('/rosout', '/parameter_events') and not any(
+                i.node_name == recorder for i in self.node.get_subscriptions_info_by_topic(t))]
+            if not waiting or time.monotonic() > deadline:
+                return waiting
+
+    def configure_and_activate(self, node_name: str, timeout_s: float = 15.0,
+                               before_activate=None) -> bool:
         """Bring a lifecycle node to active from wherever it is (a node may autostart itself)."""
         from lifecycle_msgs.msg import State
         deadline = time.monotonic() + timeout_s
@@ -59,6 +75,9 @@ class GraphProbe:
             if now == State.PRIMARY_STATE_UNCONFIGURED:
                 self.lifecycle(node_name, Transition.TRANSITION_CONFIGURE, timeout_s)
             elif now == State.PRIMARY_STATE_INACTIVE:
+                if before_activate is not None:
+                    before_activate()
+                    before_activate = None
                 self.lifecycle(node_name, Transition.TRANSITION_ACTIVATE, timeout_s)
             elif now in (-1, State.PRIMARY_STATE_FINALIZED):
                 return False

@@ -18,7 +18,7 @@ from lifecycle_msgs.msg import Transition
 from kite_common.yamlfile import ConfigError
 from kite_control.bringup import processes
 from kite_control.bringup.executables import find_executable
-from kite_control.bringup.options import MODES, OptionError, apply_options, console_url
+from kite_control.bringup.options import MODES, RECORDER, OptionError, apply_options, console_url
 from kite_control.bringup.profile import load_profile
 
 
@@ -52,6 +52,12 @@ def _open_browser(profile) -> None:
     except Exception:  # no display, no browser: the console is still served
         opened = False
     print(f'kite up: console at {url}' + ('' if opened else ' (no browser opened)'))
+
+
+def _wait_recorded(probe, name: str) -> None:
+    missing = probe.wait_recorded(name, RECORDER, 5.0)
+    if missing:
+        print(f'kite up: the recorder has not subscribed to {", ".join(missing)} of {name} yet; going on')
 
 
 def _print_graph(runs, probe) -> None:
@@ -89,7 +95,9 @@ def run_up(args) -> int:
             code = 1
             return code
         for spec in profile.nodes:
-            if spec.lifecycle and not probe.configure_and_activate(spec.name):
+            # configured, its publishers exist: let the recorder subscribe before the first message
+            wait = ((lambda name=spec.name: _wait_recorded(probe, name)) if profile.has(RECORDER) else None)
+            if spec.lifecycle and not probe.configure_and_activate(spec.name, before_activate=wait):
                 print(f'kite up: {spec.name} did not configure and activate; see {folder}/{spec.name}.log')
                 code = 1
                 return code
