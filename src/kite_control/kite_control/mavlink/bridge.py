@@ -6,6 +6,7 @@ feeds set-points and winch state in, and receives `on_output(names)` calls from 
 """
 from __future__ import annotations
 
+import os
 import threading
 import time
 from dataclasses import dataclass
@@ -59,6 +60,10 @@ class Bridge:
         self._next_hb_s = 0.0
         self._opens_seen = 0
         self._lock = threading.Lock()  # set-point and winch inputs from the ROS threads
+        self._wake_r, self._wake_w = os.pipe()  # a new set-point wakes the I/O loop at once
+        os.set_blocking(self._wake_r, False)
+        os.set_blocking(self._wake_w, False)
+        self._wake_fds = (self._wake_r, self._wake_w)
         self._thread: Optional[threading.Thread] = None
         self._running = False
         self.last_error = ''
@@ -66,7 +71,13 @@ class Bridge:
     # --- inputs from the ROS side (any thread)
     def set_pitch(self, pitch_rad: float) -> Optional[str]:
         with self._lock:
-            return self.setpoint.update(pitch_rad, self.clock())
+            refusal = self.setpoint.update(pitch_rad, self.clock())
+        if refusal is None and self._wake_fds:
+            try:
+                os.write(self._wake_w, b'!')
+            except (BlockingIOError, OSError):
+                pass  # already awake, or closed
+        return refusal
 
     def set_winch(self, snapshot: WinchSnapshot) -> None:
         with self._lock:
@@ -80,7 +91,7 @@ class Bridge:
     # --- the I/O loop
     def step(self, timeout_s: float = 0.01) -> None:
         """Read what arrives within timeout_s, dispatch it, send what is due, check the link."""
-        for data, end in self.conn.read(timeout_s):
+        for data, end in self.conn.read(timeout_s, self._wake_r):
             now = self.clock()
             msgs = self.parser.feed(data, end_of_packet=end)
             if msgs:
@@ -146,6 +157,9 @@ class Bridge:
         if self._thread is not None:
             self._thread.join(2.0)
         self.conn.close()
+        fds, self._wake_fds = self._wake_fds, ()
+        for fd in fds:  # once only: a closed fd number may be reused by someone else
+            os.close(fd)
 
     def status(self) -> dict:
         now = self.clock()

@@ -163,16 +163,23 @@ class Connection:
             return port.fileno()
         return getattr(p, 'fd', None)
 
-    def read(self, timeout_s: float) -> List[Tuple[bytes, bool]]:
-        """Chunks received within timeout_s, each with end_of_packet (a whole datagram)."""
+    def read(self, timeout_s: float, wake_fd: Optional[int] = None) -> List[Tuple[bytes, bool]]:
+        """Chunks received within timeout_s, each with end_of_packet (a whole datagram). A byte on wake_fd
+        ends the wait early (something is to be sent)."""
         if not self.ensure_open():
             time.sleep(min(timeout_s, 0.05))
             return []
         fd = self._fd()
         try:
             if fd is not None:
-                ready, _, _ = select.select([fd], [], [], timeout_s)
-                if not ready:
+                fds = [fd] if wake_fd is None else [fd, wake_fd]
+                ready, _, _ = select.select(fds, [], [], timeout_s)
+                if wake_fd in ready:
+                    try:
+                        os.read(wake_fd, 4096)
+                    except BlockingIOError:
+                        pass
+                if fd not in ready:
                     return []
             return self._read_ready()
         except LinkLost as exc:
