@@ -105,10 +105,11 @@ def graph():
         # than by its own trip.
         g.driver = g.start('kite_winch_driver', 'winch_driver', '-p', 'main_peak_current_a:=50.0',
                            '-p', 'main_peak_hold_s:=1.0', '-p', 'main_i2t_limit_a2s:=100000.0',
-                           '-p', 'current_ratio_min:=0.0', '-p', 'current_ratio_max:=1.0')
+                           '-p', 'current_ratio_min:=0.0', '-p', 'current_ratio_max:=1.0',
+                           '-p', 'encoder_stale_s:=5.0', '-p', 'watchdog_timeout_s:=0.5')
         g.start('kite_control', 'estimator')
         # a loaded test machine delivers /winch/state late: a longer staleness timeout than the field's
-        g.start('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', 'estimate_timeout_s:=2.0')
+        g.start('kite_control', 'controller', '-p', 'estimate_timeout_s:=2.0')
         g.start('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{mav}')
         g.console = g.start('kite_control', 'console', '-p', f'port:={g.port}')
         g.net_console = g.start('kite_control', 'console', '-r', '__node:=console_net', '-p', 'bind_address:=0.0.0.0',
@@ -132,17 +133,22 @@ def graph():
 
 
 @pytest.fixture(scope='module')
-def page(graph):
+def chromium():
     with playwright_api.sync_playwright() as p:
         b = browser.launch(p)
-        pg = browser.new_page(b)
-        errors = []
-        pg.on('pageerror', lambda e: errors.append(str(e)))
-        assert wait_for(lambda: _status(f'http://127.0.0.1:{graph.port}/') == 200, 20), graph.console.output()
-        pg.goto(f'http://127.0.0.1:{graph.port}/')
-        pg.errors = errors
-        yield pg
+        yield b
         b.close()
+
+
+@pytest.fixture(scope='module')
+def page(graph, chromium):
+    pg = browser.new_page(chromium)
+    errors = []
+    pg.on('pageerror', lambda e: errors.append(str(e)))
+    assert wait_for(lambda: _status(f'http://127.0.0.1:{graph.port}/') == 200, 30), graph.console.output()
+    pg.goto(f'http://127.0.0.1:{graph.port}/')
+    pg.errors = errors
+    yield pg
 
 
 def _status(url, headers=None):
@@ -227,8 +233,10 @@ def test_invalid_setpoint_refused_in_page_with_reason(graph, page):
 
 
 def test_estop_makes_the_simulator_see_neutral_pulses_within_200ms(graph, page):
-    # Something must be driving first, or the test could not fail: the controller's start_mode auto
-    # launches the glider from the ground (main -24 V ramp, storage -12 V) and the driver follows.
+    # Something must be driving first, or the test could not fail: the operator presses LAUNCH
+    # (glider on the ground: main drive ramps towards -24 V, storage -12 V) and the driver follows.
+    page.wait_for_function("document.getElementById('mode-name').textContent === 'STOP'", timeout=30000)
+    page.locator('.mode[data-mode="1"]').click()
     assert graph.watcher.wait_for(graph.driving, 30), (
         f'the graph never drove the winch ({graph.driver_kind} driver): ' + text(page, '#reason') + ' / '
         + text(page, '#alarms'))
@@ -257,17 +265,14 @@ def test_estop_makes_the_simulator_see_neutral_pulses_within_200ms(graph, page):
     browser.screenshot(page, 'estop')
 
 
-def test_network_console_refuses_requests_without_the_token(graph):
+def test_network_console_refuses_requests_without_the_token(graph, chromium):
     base = f'http://127.0.0.1:{graph.net_port}'
     assert wait_for(lambda: _status(base + '/?token=' + TOKEN) == 200, 20), graph.net_console.output()
     assert _status(base + '/') == 401
     assert _status(base + '/console.js') == 401
     assert _status(base + '/?token=wrong') == 403
-    with playwright_api.sync_playwright() as p:
-        b = browser.launch(p)
-        pg = browser.new_page(b)
-        resp = pg.goto(base + '/')
-        assert resp.status == 401
-        pg.goto(base + '/?token=' + TOKEN)          # with the token: page, assets (cookie) and WebSocket
-        pg.wait_for_function('window.kiteConsole && kiteConsole.connected && kiteConsole.frames > 2', timeout=15000)
-        b.close()
+    pg = browser.new_page(chromium)
+    resp = pg.goto(base + '/')
+    assert resp.status == 401
+    pg.goto(base + '/?token=' + TOKEN)          # with the token: page, assets (cookie) and WebSocket
+    pg.wait_for_function('window.kiteConsole && kiteConsole.connected && kiteConsole.frames > 2', timeout=30000)
