@@ -43,10 +43,17 @@ def profiles_dir() -> str:
         return os.path.join(os.path.dirname(__file__), '..', '..', 'config', 'profiles')
 
 
+def source_profiles_dir() -> str:
+    """The profiles in the source tree (symlink install: profiles added since the last build)."""
+    return os.path.join(os.path.dirname(os.path.realpath(__file__)), '..', '..', 'config', 'profiles')
+
+
 def resolve(name_or_path: str) -> str:
     if os.path.exists(name_or_path):
         return name_or_path
     path = os.path.join(profiles_dir(), f'{name_or_path}.yaml')
+    if not os.path.exists(path):
+        path = os.path.join(source_profiles_dir(), f'{name_or_path}.yaml')
     if not os.path.exists(path):
         known = sorted(f[:-5] for f in os.listdir(profiles_dir()) if f.endswith('.yaml'))
         raise ConfigError(name_or_path, f'no such profile; known: {", ".join(known)}')

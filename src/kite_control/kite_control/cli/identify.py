@@ -16,6 +16,12 @@ def add_identify_arguments(parser) -> None:
     parser.add_argument('--sequence', action='store_true', help='print the Figure 9.3 test sequence')
     parser.add_argument('--run', action='store_true', help='with --sequence: publish it on /winch/command')
     parser.add_argument('--rate-hz', type=float, default=50.0, help='command rate for --run')
+    parser.add_argument('--loaded', action='store_true',
+                        help='with --run: the storage drive steps 0/+4/-4 V as a known load (needs the tension or '
+                             'the storage coupling to be known: the simulator)')
+    parser.add_argument('--sim-release', action='store_true',
+                        help='with --run on the simulator: part the tether first (/sim/inject_fault cable_break), '
+                             'the simulated "tether off the capstan"')
     parser.add_argument('--gear-ratio', type=float, default=None, help='GR (default: the thesis chain 48/14)')
     parser.add_argument('--capstan-radius-m', type=float, default=None, help='CR (default 0.021 m)')
     parser.add_argument('--settle-s', type=float, default=0.5, help='s after a step before the motor is settled')
@@ -77,13 +83,18 @@ def _run_sequence(args) -> int:
     rclpy.init(args=[])
     node = Node('kite_identify_sequence')
     pub = node.create_publisher(WinchCommand, '/winch/command', STREAM)
+    if args.sim_release and not _sim_release(node):
+        node.destroy_node()
+        rclpy.try_shutdown()
+        return 1
     period, seq, t0 = 1.0 / args.rate_hz, 0, time.monotonic()
     end = test_sequence.duration_s()
     try:
         while True:
             t = time.monotonic() - t0
             volts = test_sequence.voltage_at(t)
-            msg = WinchCommand(main_voltage_v=volts, storage_voltage_v=0.0, sequence=seq, arm=(seq == 0))
+            storage = test_sequence.storage_voltage_at(t) if args.loaded else 0.0
+            msg = WinchCommand(main_voltage_v=volts, storage_voltage_v=storage, sequence=seq, arm=(seq < 5))
             msg.header.stamp = node.get_clock().now().to_msg()
             pub.publish(msg)
             seq += 1
@@ -99,3 +110,18 @@ def _run_sequence(args) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def _sim_release(node) -> bool:
+    import rclpy
+
+    from kite_interfaces.srv import SimFault
+    client = node.create_client(SimFault, '/sim/inject_fault')
+    if not client.wait_for_service(timeout_sec=10.0):
+        print('kite identify: no /sim/inject_fault service (is the simulator running?)', file=sys.stderr)
+        return False
+    future = client.call_async(SimFault.Request(fault=SimFault.Request.FAULT_CABLE_BREAK, active=True))
+    rclpy.spin_until_future_complete(node, future, timeout_sec=10.0)
+    ok = future.done() and future.result() is not None and future.result().success
+    print(f'kite identify: tether parted in the simulator: {future.result().message if future.done() else "no answer"}')
+    return bool(ok)
