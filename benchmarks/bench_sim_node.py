@@ -67,8 +67,13 @@ class Load:
         self.node.create_timer(0.01, self._on_mavlink)
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
-        self._thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self._running = True
+        self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
+
+    def _spin(self):
+        while self._running:
+            self.executor.spin_once(timeout_sec=0.05)
 
     def _count(self, key):
         self.counts[key] += 1
@@ -98,6 +103,8 @@ class Load:
             self.counts['mavlink'] += 1
 
     def close(self):
+        self._running = False
+        self._thread.join(5)
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown()
@@ -168,6 +175,8 @@ def main() -> int:
         'lateness_max_ms': final['lateness_max_ms'],
         'steps_at_load_start': int(start['steps_scheduled']),
         'node_scheduling': load.diag.get('scheduling') if load.diag else None,
+        'longest_callback_ms': {k[:-len('_callback_max_ms')]: float(v) for k, v in load.diag.items()
+                                if k.endswith('_callback_max_ms')} if load.diag else None,
         'sim_behind_wall_s_at_end': float(load.diag.get('sim_behind_wall_s', 'nan')) if load.diag else None,
         'published_per_s': {k: round((float(load.diag[key]) - float(start[key])) / elapsed, 1)
                             for k, key in (('encoder', 'encoder_events_published'), ('analog', 'analog_published'),

@@ -18,6 +18,8 @@ from helpers.procs import start_node
 from helpers.ros import Watcher
 
 pytestmark = pytest.mark.integration
+# a deep reader queue: on a loaded machine the watcher's Python thread may lag the DDS thread
+DEEP = QoSProfile(depth=2000, reliability=STREAM.reliability, durability=STREAM.durability)
 EVENT_RELEASED = SimTruth.EVENT_RELEASED
 START_S = 40.0  # generous: the machine is shared
 
@@ -66,10 +68,7 @@ def sim():
     proc = start_node('kite_sim', 'sim', '-p', f'mavlink_url:=udpout:127.0.0.1:{port}', '-p', 'start_airborne:=true',
                       '-p', 'telemetry_rate_hz:=5.0')
     watcher = Watcher('sim_node_test')
-    # a deep reader queue: on a loaded machine the watcher's Python thread may lag the DDS thread
-    deep = QoSProfile(depth=2000, reliability=STREAM.reliability, durability=STREAM.durability)
-    for msg_type, topic in ((SimTruth, '/sim/truth'), (HwEncoder, '/hw/encoder'), (HwAnalog, '/hw/analog')):
-        watcher.subscribe(msg_type, topic, deep)
+    watcher.subscribe(SimTruth, '/sim/truth', DEEP)  # the 125 Hz seam only in its own test: less to keep up with
     watcher.subscribe(DiagnosticArray, '/diagnostics')
     feed = ServoFeed(watcher)
     try:
@@ -141,8 +140,10 @@ def test_pitch_setpoint_changes_the_glider_pitch(sim):
         now = watcher.last('/sim/truth')
         return abs(now.pitch_rad - start.pitch_rad) >= 0.5 * abs(target - start.pitch_rad)
     assert watcher.wait_for(moved, 20.0), (start.pitch_rad, target, watcher.last('/sim/truth').pitch_rad)
-    att = gcs.wait_for('ATTITUDE', 15.0, step=stream)
-    assert abs(att.pitch - start.pitch_rad) > 0.25 * abs(target - start.pitch_rad)
+    # and the autopilot's telemetry says so too (older ATTITUDE messages may still be queued)
+    att = gcs.wait_for('ATTITUDE', 15.0, step=stream,
+                       where=lambda m: abs(m.pitch - start.pitch_rad) >= 0.5 * abs(target - start.pitch_rad))
+    assert att is not None
 
 
 def test_release_is_acknowledged_and_truth_shows_it(sim):
@@ -163,6 +164,16 @@ def test_release_is_acknowledged_and_truth_shows_it(sim):
 
 def test_seam_encoder_events_analog_rate_and_pulses_in_truth(sim):
     _, watcher, _, feed = sim
+    seam = Watcher('sim_node_seam')
+    seam.subscribe(HwEncoder, '/hw/encoder', DEEP)
+    seam.subscribe(HwAnalog, '/hw/analog', DEEP)
+    try:
+        check_seam(watcher, seam, feed)
+    finally:
+        seam.close()
+
+
+def check_seam(watcher, seam, feed):
     reset(watcher)
     after_reset = time.time()  # the node stamps with the system clock of this machine
     feed.main_us, feed.storage_us, feed.engaged, feed.running = 1700.0, 1400.0, True, True
@@ -172,15 +183,15 @@ def test_seam_encoder_events_analog_rate_and_pulses_in_truth(sim):
     # 1700 us is +40 % of the battery: the Sabertooth applies it to the main motor
     driven = fresh(watcher, '/sim/truth', 15.0, where=lambda m: m.main_voltage_v > 0.3 * m.battery_voltage_v)
     assert driven is not None, watcher.last('/sim/truth')
-    n_enc0, n_an0 = watcher.count('/hw/encoder'), watcher.count('/hw/analog')
-    first_analog = fresh(watcher, '/hw/analog', 15.0, where=lambda m: stamp_to_s(m.header.stamp) > after_reset)
+    n_enc0, n_an0 = seam.count('/hw/encoder'), seam.count('/hw/analog')
+    first_analog = fresh(seam, '/hw/analog', 15.0, where=lambda m: stamp_to_s(m.header.stamp) > after_reset)
     assert first_analog is not None
     # a measurement window: 100 encoder events and 3 s of analog readings, by their own stamps
-    assert watcher.wait_for(lambda: watcher.count('/hw/encoder') - n_enc0 >= 100 and stamp_to_s(
-        watcher.last('/hw/analog').header.stamp) - stamp_to_s(first_analog.header.stamp) >= 3.0, 20.0)
-    with watcher._lock:
-        analog = [m for m in watcher.messages['/hw/analog'][n_an0:] if stamp_to_s(m.header.stamp) > after_reset]
-        enc = [m for m in watcher.messages['/hw/encoder'][n_enc0:] if stamp_to_s(m.header.stamp) > after_reset]
+    assert watcher.wait_for(lambda: seam.count('/hw/encoder') - n_enc0 >= 100 and stamp_to_s(
+        seam.last('/hw/analog').header.stamp) - stamp_to_s(first_analog.header.stamp) >= 3.0, 20.0)
+    with seam._lock:
+        analog = [m for m in seam.messages['/hw/analog'][n_an0:] if stamp_to_s(m.header.stamp) > after_reset]
+        enc = [m for m in seam.messages['/hw/encoder'][n_enc0:] if stamp_to_s(m.header.stamp) > after_reset]
     assert len(enc) >= 50 and len(analog) >= 100, (len(enc), len(analog))
     span = stamp_to_s(analog[-1].header.stamp) - stamp_to_s(analog[0].header.stamp)
     rate = (len(analog) - 1) / span
@@ -252,3 +263,27 @@ def test_every_fault_bit_reaches_the_plant_and_clears(sim):
         assert res.success and not res.active_faults & bit, (bit, res.message)
     assert fresh(watcher, '/sim/truth', 15.0, where=lambda m: m.active_faults == 0) is not None
     reset(watcher)  # the cable break detached the tether
+
+
+def test_parameters_at_run_time_refused_with_reason_or_applied(sim):
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    _, watcher, gcs, _ = sim
+
+    def set_param(name, value):
+        req = SetParameters.Request(parameters=[Parameter(name, value=value).to_parameter_msg()])
+        return watcher.call(SetParameters, '/sim/set_parameters', req, 20.0).results[0]
+    bad = set_param('telemetry_rate_hz', 500.0)
+    assert not bad.successful and 'telemetry_rate_hz' in bad.reason
+    assert not set_param('step_period_s', 0.005).successful  # read-only: the schedule is fixed at start
+    assert set_param('telemetry_rate_hz', 10.0).successful
+    try:
+        gcs.messages.clear()
+        gcs.wait_for('ATTITUDE', 15.0)  # the first may still be on the old schedule
+        gcs.messages.clear()
+        assert gcs.wait_for('ATTITUDE', 15.0, where=lambda m: len(gcs.of('ATTITUDE')) >= 11) is not None
+        atts = gcs.of('ATTITUDE')[:11]
+        assert 9.0 <= 10 / ((atts[-1].time_boot_ms - atts[0].time_boot_ms) * 1e-3) <= 11.0
+    finally:
+        assert set_param('telemetry_rate_hz', 5.0).successful
+    assert fresh(watcher, '/diagnostics', 15.0) is not None  # the node carries on reporting

@@ -9,6 +9,7 @@ offers /sim/inject_fault and /sim/reset. All physics is in kite_sim.plant; this 
 import gc
 import math
 import os
+import signal
 import sys
 import time
 from typing import Optional
@@ -19,6 +20,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.timer import TimerInfo
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
@@ -343,7 +345,7 @@ class SimNode(Node):
         return OK, f'real time: {frac:.2%} of steps on time', values
 
     def before_exit(self) -> None:
-        # stderr, not the logger: after SIGINT the context (and /rosout) is already shut down
+        # stderr: the benchmark reads these lines from the node's output
         print('[sim] step schedule: ' + ', '.join(f'{k}={v}' for k, v in self.schedule.summary().items()),
               file=sys.stderr, flush=True)
         print('[sim] longest callbacks: ' + ', '.join(f'{k}={v * 1e3:.2f} ms' for k, v in self._work_max_s.items()),
@@ -354,16 +356,22 @@ class SimNode(Node):
 def main(args=None) -> int:
     """kite_common.main.run_node, but spun by rclpy's events executor: it costs the node less than half
     the CPU of the default executor and keeps the step schedule far better on a loaded machine
-    (docs/perf/sim_node.md). Same contract: exit 0 on SIGINT/SIGTERM, before_exit() first."""
-    rclpy.init(args=args if args is not None else sys.argv)
+    (docs/perf/sim_node.md). Same contract: exit 0 on SIGINT/SIGTERM, before_exit() first.
+
+    Signals are ours, not rclpy's: its handler wakes the events executor from inside the signal and
+    can deadlock with the executor it interrupted; a flag read between spin_once calls cannot."""
+    stop = []
+    rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.append(True))
     node = None
     try:
         node = SimNode()
         gc.freeze()  # start-up objects out of the collector's way: shorter pauses while stepping
         executor = EventsExecutor()
         executor.add_node(node)
-        while rclpy.ok():  # spin_once, not spin: back in Python often enough to see SIGINT/SIGTERM
-            executor.spin_once(timeout_sec=0.2)
+        while not stop and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
