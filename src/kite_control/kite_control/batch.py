@@ -80,7 +80,7 @@ def run(scenario_name: str, duration_s: Optional[float] = None, overrides: Seque
     dt = 1.0 / settings.control_rate_hz
 
     rec = {k: [] for k in ('t', 'speed', 'est_speed', 'tension', 'est_tension', 'length', 'mode', 'phase',
-                           'main_v', 'main_i', 'pitch', 'alpha', 'height')}
+                           'main_v', 'main_i', 'pitch', 'alpha', 'height', 'events', 'airspeed')}
     min_tension, cable_min, cable_max = math.inf, math.inf, -math.inf
     events_seen = 0
     slack_s = 0.0
@@ -152,7 +152,8 @@ def run(scenario_name: str, duration_s: Optional[float] = None, overrides: Seque
                          ('length', truth.cable_length_m), ('mode', pm.mode), ('phase', pm.phase),
                          ('main_v', truth.main_voltage_v), ('main_i', truth.main_current_a),
                          ('pitch', truth.pitch_rad), ('alpha', truth.alpha_rad),
-                         ('height', truth.height_m)):
+                         ('height', truth.height_m), ('events', truth.events),
+                         ('airspeed', truth.airspeed_mps)):
                 rec[k].append(v)
     wall = time.perf_counter() - wall0
 
