@@ -140,6 +140,17 @@ def fuzz_throughput():
             'bad_crc': c.bad_crc, 'bad_frames': c.bad_frames, 'unknown_ids': c.unknown_ids}
 
 
+def headline(r: dict) -> dict:
+    keys = ('telemetry_5hz', 'telemetry_50hz', 'telemetry_200hz', 'setpoint')
+    out = {k: {f: r[k][f] for f in ('p50_ms', 'p99_ms', 'max_ms', 'n') if f in r[k]} for k in keys if k in r}
+    for k in ('telemetry_50hz', 'telemetry_200hz'):
+        if k in r and 'lost_before_ros_watcher' in r[k]:
+            out[k]['lost'] = r[k]['lost_before_ros_watcher']
+    out['load_avg_1min'] = r.get('machine', {}).get('load_avg_1min')
+    out['when_utc'] = r.get('when_utc')
+    return out
+
+
 def main() -> int:
     port = free_udp_port()
     node = start_node('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{port}',
@@ -174,8 +185,19 @@ def main() -> int:
     results['machine'] = {'cpus': os.cpu_count(), 'python': platform.python_version(),
                           'load_avg_1min': round(os.getloadavg()[0], 2)}
     results['compare_against'] = {'servo_frame_ms': 20.0, 'mp2028_telemetry_period_ms': 200.0}
-    os.makedirs(os.path.join(ROOT, 'docs', 'benchmarks'), exist_ok=True)
-    with open(os.path.join(ROOT, 'docs', 'benchmarks', 'bridge.json'), 'w') as f:
+    results['when_utc'] = time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())
+    path = os.path.join(ROOT, 'docs', 'benchmarks', 'bridge.json')
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    # the machine is shared and its load swings: keep the headline figures of the last runs beside this one
+    try:
+        with open(path) as f:
+            old = json.load(f)
+        history = old.get('previous_runs', [])
+        history.insert(0, headline(old))
+    except (OSError, ValueError, KeyError):
+        history = []
+    results['previous_runs'] = history[:4]
+    with open(path, 'w') as f:
         json.dump(results, f, indent=2)
     print(json.dumps(results, indent=2))
     return 0
