@@ -26,6 +26,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from mavpeer import Wire  # noqa: E402
 
 from kite_common.qos import LATCHED, STREAM  # noqa: E402
+from kite_control.mavlink import mavlink  # noqa: E402
 from kite_control.mavlink.counters import Counters  # noqa: E402
 from kite_control.mavlink.dispatch import BridgeContext, Dispatcher  # noqa: E402
 from kite_control.mavlink.framing import FrameParser  # noqa: E402
@@ -151,6 +152,27 @@ def headline(r: dict) -> dict:
     return out
 
 
+class PymavlinkParser:
+    """pymavlink's own robust parser, for comparison: it trusts the length byte of a damaged frame."""
+
+    def __init__(self):
+        self.rx = mavlink.MAVLink(None)
+        self.rx.robust_parsing = True
+
+    def feed(self, data, end_of_packet=False):
+        return [m for m in (self.rx.parse_buffer(data) or []) if m.get_type() not in ('BAD_DATA',)]
+
+
+def pymavlink_fuzz():
+    from test_fuzz import run_fuzz
+    n_bad = 20_000  # pymavlink's parser is slow on damaged bytes: a fifth of the bridge's fuzz run
+    sent, decoded, _ = run_fuzz(as_datagrams=False, seed=7, n_bad=n_bad, parser=PymavlinkParser())
+    ours_sent, ours_decoded, _ = run_fuzz(as_datagrams=False, seed=7, n_bad=n_bad)
+    return {'bad_frames_in': n_bad, 'valid_in': sent, 'valid_decoded': decoded,
+            'valid_decoded_fraction': round(decoded / sent, 5),
+            'bridge_framer_same_stream_fraction': round(ours_decoded / ours_sent, 5)}
+
+
 def main() -> int:
     port = free_udp_port()
     node = start_node('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{port}',
@@ -182,6 +204,7 @@ def main() -> int:
         node.stop()
     results['core'] = core_cost()
     results['fuzz'] = fuzz_throughput()
+    results['fuzz_pymavlink_robust_parser'] = pymavlink_fuzz()
     results['machine'] = {'cpus': os.cpu_count(), 'python': platform.python_version(),
                           'load_avg_1min': round(os.getloadavg()[0], 2)}
     results['compare_against'] = {'servo_frame_ms': 20.0, 'mp2028_telemetry_period_ms': 200.0}

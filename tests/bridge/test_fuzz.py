@@ -33,14 +33,15 @@ def damaged(rng: random.Random, frame: bytes) -> bytes:
     return bytes(b)
 
 
-def run_fuzz(as_datagrams: bool, seed: int, n_bad: int = N_BAD):
-    """Returns (valid frames sent, valid frames decoded, counters)."""
+def run_fuzz(as_datagrams: bool, seed: int, n_bad: int = N_BAD, parser=None):
+    """Returns (valid frames sent, valid frames decoded, counters). parser: anything with
+    feed(data, end_of_packet=False) -> messages (default: the bridge's FrameParser)."""
     rng = random.Random(seed)
     w = Wire()
     valid = [w.attitude(k) for k in range(POOL)]
     templates = [w.attitude(10_000_000 + k) for k in range(POOL)]  # valid-looking frames to mutate
     c = Counters()
-    p = FrameParser(c)
+    p = parser or FrameParser(c)
     sent = 0
     got = []
     chunk = bytearray()
