@@ -123,7 +123,8 @@ class KalmanEstimator:
         self._t: Optional[float] = None          # the filter's time, on the encoder's device clock, s
         self._t_sample: Optional[float] = None   # the last sample's time, s
         self._last_analog = None
-        self._u_prev = 0.0
+        self._ua: Optional[Tuple[float, float]] = None        # latest drive torque reading (device time, N m)
+        self._ua_prev: Optional[Tuple[float, float]] = None   # the one before it
         self._offset: Optional[float] = None      # receive time - device time of encoder events, s
         self._offset_t: Optional[float] = None
         self._recent_events: deque = deque(maxlen=16)
@@ -236,15 +237,37 @@ class KalmanEstimator:
         """The sample's receive time on the device clock (what the analog readings and the output refer to)."""
         return s.t_s - self._offset
 
-    def _advance(self, t_to: float, torque_nm: float) -> None:
+    def _note_torque(self, t_dev: float, torque_nm: float) -> None:
+        """A new current reading: the drive torque is interpolated between readings, so that events
+        received after the reading (in a batch) are predicted with the torque of their own time."""
+        if self._ua is not None and torque_nm == self._ua[1]:
+            return
+        if self._ua is not None and t_dev - self._ua[0] > 2.0 * HOLD_S:
+            self._ua_prev = (t_dev - COUNT_INTERVAL_S, self._ua[1])   # held, then one interval to change
+        else:
+            self._ua_prev = self._ua
+        self._ua = (t_dev, torque_nm)
+
+    def _torque_at(self, t: float) -> float:
+        t1, u1 = self._ua
+        if self._ua_prev is None or t >= t1:
+            return u1
+        t0, u0 = self._ua_prev
+        if t <= t0 or t1 <= t0:
+            return u0
+        return u0 + (u1 - u0) * (t - t0) / (t1 - t0)
+
+    def _mean_torque(self, t_a: float, t_b: float) -> float:
+        return 0.5 * (self._torque_at(t_a) + self._torque_at(t_b))
+
+    def _advance(self, t_to: float) -> None:
         """Predict the filter forward to t_to; the torque over the step as the mean of its two ends."""
         dt = t_to - self._t
         if dt > 0.0:
-            self._predict(dt, 0.5 * (self._u_prev + torque_nm))
+            self._predict(dt, self._mean_torque(self._t, t_to))
             self._t = t_to
-        self._u_prev = torque_nm
 
-    def _encoder(self, s: SensorSample, torque_nm: float) -> bool:
+    def _encoder(self, s: SensorSample) -> bool:
         """Use the sample's encoder event; True if it was a new one."""
         event = (s.encoder_event_time_s, s.encoder_count)
         if event in self._recent_events:
@@ -262,7 +285,7 @@ class KalmanEstimator:
         self._dropped_in_row = 0 if t_event >= self._t - self._max_late_s else self._dropped_in_row
         z = motor_angle_rad(s.encoder_count)
         if t_event >= self._t:
-            self._advance(t_event, torque_nm)   # in order: the filter runs on the events' own times
+            self._advance(t_event)   # in order: the filter runs on the events' own times
             h, z_pred, r = [1.0, 0.0, 0.0], self._x[0], self._r_enc
         else:
             late_s = self._t - t_event
@@ -278,7 +301,7 @@ class KalmanEstimator:
             self.stats['encoder_late'] += 1
             phi, gamma = self._transition(-late_s)
             h = phi[0]
-            z_pred = self._h_dot_x(h) + gamma[0] * torque_nm / self._J
+            z_pred = self._h_dot_x(h) + gamma[0] * self._mean_torque(t_event, self._t) / self._J
             r = self._r_enc + self._process_noise(late_s, self._transition(late_s)[1])[0][0]
         if self._update(z, h, z_pred, r):
             self.stats['encoder_updates'] += 1
@@ -306,17 +329,18 @@ class KalmanEstimator:
             self._init_state(s)
         return True
 
-    def _voltage(self, s: SensorSample, torque_nm: float) -> None:
+    def _voltage(self, s: SensorSample) -> None:
         """V - R i = K_e omega at the sample time (eq 3.24), once per distinct analog reading."""
         key = (s.main_applied_voltage_v, s.main_current_a, s.storage_current_a)
         if key == self._last_analog:
             return
         self._last_analog = key
-        gap = self._device_time(s) - self._t
+        t_dev = self._device_time(s)
+        gap = t_dev - self._t
         phi, gamma = self._transition(gap)
         ke = self._ke
         h = [ke * phi[1][0], ke * phi[1][1], ke * phi[1][2]]
-        z_pred = self._h_dot_x(h) + ke * gamma[1] * torque_nm / self._J
+        z_pred = self._h_dot_x(h) + ke * gamma[1] * self._mean_torque(self._t, t_dev) / self._J
         r = self._r_volt + (ke * ke * self._process_noise(abs(gap), gamma)[1][1] if gap else 0.0)
         z = s.main_applied_voltage_v - self._r * s.main_current_a
         if self._update(z, h, z_pred, r):
@@ -337,26 +361,29 @@ class KalmanEstimator:
             if self._x is not None:
                 self.stats['reinits'] += 1
             self._init_state(s)
-            self._u_prev = u
             self._last_analog = None
+            self._ua = self._ua_prev = None
+            self._note_torque(self._t, u)
         else:
-            new_event = self._encoder(s, u)
+            self._note_torque(self._device_time(s), u)
+            new_event = self._encoder(s)
             if not new_event and self._device_time(s) - self._t > HOLD_S:
-                self._advance(self._device_time(s), u)   # the encoder is silent (standing still, dropped out)
+                self._advance(self._device_time(s))   # the encoder is silent (standing still, dropped out)
             if self._use_voltage and abs(s.main_current_a) < self._voltage_max_current_a:
-                self._voltage(s, u)
+                self._voltage(s)
         if dt is None or dt >= 0.0:
             self._t_sample = s.t_s
-        return self._estimate(s, dt if dt is not None else 0.0, u)
+        return self._estimate(s, dt if dt is not None else 0.0)
 
-    def _estimate(self, s: SensorSample, dt: float, torque_nm: float) -> StateEstimate:
+    def _estimate(self, s: SensorSample, dt: float) -> StateEstimate:
         step = max(dt, 0.0)
         i_main = self._main_i.update(s.main_current_a, step)
         i_storage = self._storage_i.update(s.storage_current_a, step)
         v_batt = self._battery.update(s.battery_voltage_v, step)
         # the state at the sample time (the filter itself stays at its last measurement's time)
-        phi, gamma = self._transition(self._device_time(s) - self._t)
-        u = torque_nm / self._J
+        t_dev = self._device_time(s)
+        phi, gamma = self._transition(t_dev - self._t)
+        u = self._mean_torque(self._t, t_dev) / self._J
         x = self._x
         theta, omega, tension_state = (phi[i][0] * x[0] + phi[i][1] * x[1] + phi[i][2] * x[2] + gamma[i] * u
                                        for i in range(3))
