@@ -27,7 +27,7 @@ class StandinDriver(Node):
         self.main_v = self.storage_v = 0.0
         self.battery_v = 24.0
         self.analog = None
-        self.encoder = HwEncoder()
+        self.encoder = None      # position unknown until the first encoder event
         self.events = 0
         self.servo_pub = self.create_publisher(HwServo, '/hw/servo', 10)
         self.sensors_pub = self.create_publisher(WinchSensors, '/winch/sensors', 50)
