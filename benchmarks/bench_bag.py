@@ -356,13 +356,48 @@ def bench_replay_estimator(tmp: str, bag_path: str) -> dict:
             'fields': fields}
 
 
+# --- 5. identification through the whole path --------------------------------------------------
+def bench_identify(tmp: str) -> dict:
+    """kite up --profile identify-sim --record, the Figure 9.3 sequence (loaded, tether parted) driven
+    by `kite identify --sequence --run`, then `kite identify BAG --json` against the simulator's values."""
+    from kite_sim.winch_params import THESIS_WINCH
+    folder = os.path.join(tmp, 'identify')
+    up = subprocess.Popen([KITE, 'up', '--profile', 'identify-sim', '--record', folder, '--headless',
+                           '--duration', '600', '--startup-timeout', '90'], stdout=subprocess.PIPE,
+                          stderr=subprocess.STDOUT, text=True)
+    lines = []
+    while up.poll() is None:
+        line = up.stdout.readline()
+        lines.append(line)
+        if 'press Ctrl-C' in line:
+            break
+    run = subprocess.run([KITE, 'identify', '--sequence', '--run', '--loaded', '--sim-release'],
+                         capture_output=True, text=True, timeout=300)
+    up.send_signal(signal.SIGINT)
+    up.wait(120)
+    bag = os.path.join(folder, os.listdir(folder)[0])
+    res = subprocess.run([KITE, 'identify', bag, '--json'], capture_output=True, text=True, timeout=300)
+    got = json.loads(res.stdout)
+    m = THESIS_WINCH.main
+    truth = {'resistance_ohm': m.resistance_ohm, 'k_e_vs_per_rad': m.k_e_vs_per_rad, 'k_t_nm_per_a': m.k_t_nm_per_a,
+             'friction_nms_per_rad': m.friction_nms_per_rad, 'inertia_kgm2': m.inertia_kgm2}
+    return {'run_tail': run.stdout[-200:], 'identified': {k: got[k] for k in truth}, 'simulator': truth,
+            'error_percent': {k: 100 * (got[k] - v) / v for k, v in truth.items()}, 'quality': got['quality'],
+            'notes': got['notes']}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--duration', type=float, default=600.0, help='kite up acceptance run length, s')
-    ap.add_argument('--skip', nargs='*', default=[], choices=['replay', 'cpu', 'up', 'estimator'])
+    ap.add_argument('--skip', nargs='*', default=[], choices=['replay', 'cpu', 'up', 'estimator', 'identify'])
     args = ap.parse_args(argv)
     tmp = tempfile.mkdtemp(prefix='bench-bag-')
-    results = {'machine': {'cpus': os.cpu_count(), 'load_avg_at_start': os.getloadavg()}}
+    results = {}
+    if args.skip and os.path.exists(OUT_JSON):  # a partial run updates the parts it measured
+        with open(OUT_JSON) as f:
+            results = json.load(f)
+    machine_key = 'machine_of_partial_run' if args.skip else 'machine'
+    results[machine_key] = {'cpus': os.cpu_count(), 'load_avg_at_start': os.getloadavg(), 'skipped': args.skip}
     try:
         if 'replay' not in args.skip:
             results['replay_throughput'] = bench_replay(tmp)
@@ -378,8 +413,11 @@ def main(argv=None) -> int:
             if bag and 'estimator' not in args.skip:
                 results['replay_drives_estimator'] = bench_replay_estimator(tmp, bag)
                 print('replay -> estimator:', results['replay_drives_estimator'], flush=True)
+        if 'identify' not in args.skip:
+            results['identify_through_the_graph'] = bench_identify(tmp)
+            print('identify:', results['identify_through_the_graph'], flush=True)
     finally:
-        results['machine']['load_avg_at_end'] = os.getloadavg()
+        results[machine_key]['load_avg_at_end'] = os.getloadavg()
         os.makedirs(os.path.dirname(OUT_JSON), exist_ok=True)
         with open(OUT_JSON, 'w') as f:
             json.dump(results, f, indent=2, default=str)

@@ -118,7 +118,28 @@ def fit_inertia(t_s, v, w, load_nm, r, ke, kt, b, lo: float = 1e-6, hi: float = 
     return j, _quality(w, sim)
 
 
-def identify(rec: WinchRecord, winch_ratio_per_m: float, settle_s: float = 0.5) -> Identified:
+def delayed(t_s: np.ndarray, v: np.ndarray, delay_s: float) -> np.ndarray:
+    """The held input as it arrives delay_s later: v(t - delay)."""
+    if delay_s <= 0:
+        return v
+    idx = np.searchsorted(t_s, t_s - delay_s, side='right') - 1
+    return np.where(idx >= 0, v[np.clip(idx, 0, len(v) - 1)], v[0])
+
+
+def fit_inertia_and_delay(t_s, v, w, load_nm, r, ke, kt, b, max_delay_s: float = 0.08, step_s: float = 0.004):
+    """Output error over J and the command-to-motor delay (a servo frame, the bus): the recorded
+    voltage is the one commanded, the motor gets it up to a frame later."""
+    best = None
+    for k in range(int(round(max_delay_s / step_s)) + 1):
+        d = k * step_s
+        j, q = fit_inertia(t_s, delayed(t_s, v, d), w, load_nm, r, ke, kt, b)
+        if best is None or q['rms_residual'] < best[1]['rms_residual']:
+            best = (j, dict(q, delay_s=d))
+    return best
+
+
+def identify(rec: WinchRecord, winch_ratio_per_m: float, settle_s: float = 0.5,
+             max_delay_s: float = 0.0) -> Identified:
     """winch_ratio_per_m: k = GR / CR (rad of motor per m of cable), to turn tension into torque."""
     t, v, i, w = (np.asarray(x, dtype=float) for x in (rec.t_s, rec.voltage_v, rec.current_a, rec.speed_radps))
     if len(t) < 20:
@@ -127,7 +148,7 @@ def identify(rec: WinchRecord, winch_ratio_per_m: float, settle_s: float = 0.5) 
             else np.asarray(rec.tension_n, dtype=float) / winch_ratio_per_m)  # T/k, N*m at the motor
     notes = []
     # current lags a voltage step by L/R ~ 2 ms and the sensors sample apart: skip the step samples
-    steady_el = settled_mask(t, v, 0.03)
+    steady_el = settled_mask(t, v, 0.03 + max_delay_s)
     r, ke, q_el = electrical_regression(v[steady_el], i[steady_el], w[steady_el])
     settled = settled_mask(t, v, settle_s)
     if settled.sum() < 10:
@@ -136,7 +157,10 @@ def identify(rec: WinchRecord, winch_ratio_per_m: float, settle_s: float = 0.5) 
                                              else load[settled], ke)
     if assumed:
         notes.append('no tension signal (no-load test): K_t taken equal to K_e (SI), only b regressed')
-    j, q_j = fit_inertia(t, v, w, load, r, ke, kt, b)
+    if max_delay_s > 0:
+        j, q_j = fit_inertia_and_delay(t, v, w, load, r, ke, kt, b, max_delay_s)
+    else:
+        j, q_j = fit_inertia(t, v, w, load, r, ke, kt, b)
     return Identified(r, ke, kt, b, j, {'steady_state_R_Ke': q_el, 'torque_Kt_b': q_tq, 'output_error_J': q_j},
                       notes)
 

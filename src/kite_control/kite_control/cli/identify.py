@@ -25,6 +25,8 @@ def add_identify_arguments(parser) -> None:
     parser.add_argument('--gear-ratio', type=float, default=None, help='GR (default: the thesis chain 48/14)')
     parser.add_argument('--capstan-radius-m', type=float, default=None, help='CR (default 0.021 m)')
     parser.add_argument('--settle-s', type=float, default=0.5, help='s after a step before the motor is settled')
+    parser.add_argument('--max-delay-s', type=float, default=0.0,
+                        help='also fit a command-to-motor delay up to this, s (trades off against J: off by default)')
     parser.add_argument('--no-tension', action='store_true', help='ignore /sim/truth tension (no-load analysis)')
     parser.add_argument('--json', action='store_true', help='print the result as JSON')
 
@@ -53,7 +55,7 @@ def run_identify(args) -> int:
     try:
         bag = open_bag(args.bag)
         rec = record_from_bag(bag, not args.no_tension)
-        got = identify(rec, _winch_ratio(args), args.settle_s)
+        got = identify(rec, _winch_ratio(args), args.settle_s, args.max_delay_s)
     except (BagError, ValueError) as exc:
         print(f'kite identify: {exc}', file=sys.stderr)
         return 2
@@ -68,7 +70,8 @@ def run_identify(args) -> int:
     print(f'b   = {got.friction_nms_per_rad:.3e} N*m*s/rad')
     print(f'J   = {got.inertia_kgm2:.3e} kg*m^2     (output-error fit, eq 9.1)')
     for name, q in got.quality.items():
-        print(f'  {name}: R^2 {q["r2"]:.4f}, RMS residual {q["rms_residual"]:.4g}, {q["samples"]} samples')
+        extra = f', command delay {1000 * q["delay_s"]:.0f} ms' if 'delay_s' in q else ''
+        print(f'  {name}: R^2 {q["r2"]:.4f}, RMS residual {q["rms_residual"]:.4g}, {q["samples"]} samples{extra}')
     for n in got.notes:
         print(f'  note: {n}')
     return 0
