@@ -36,7 +36,7 @@ TRIPS = [
     ('storage_overspeed', dict(storage_a=-25.0), WinchSensors.FAULT_STORAGE_OVERSPEED, 'storage motor speed'),
     ('storage_unloaded', dict(storage_a=0.0), WinchSensors.FAULT_STORAGE_OVERSPEED, 'unloaded'),
     ('encoder_stale', dict(encoder_on=False, main_a=8.0), WinchSensors.FAULT_ENCODER_STALE, 'encoder'),
-    ('sensor_range', dict(main_ratio=0.999), WinchSensors.FAULT_SENSOR_RANGE, 'outside its valid range'),
+    ('sensor_range', dict(main_ratio=1.2), WinchSensors.FAULT_SENSOR_RANGE, 'outside its valid range'),
     ('device_detached', dict(analog_on=False), WinchSensors.FAULT_DEVICE_DETACHED, 'no analog sensor reading'),
 ]
 HEALTHY = dict(main_a=0.0, storage_a=4.0, battery_v=24.0, main_ratio=None, encoder_on=True, analog_on=True)
@@ -49,7 +49,7 @@ def tripping_rig():
     w.subscribe(HwServo, '/hw/servo')
     w.subscribe(WinchSensors, '/winch/sensors', keep=2000)
     w.subscribe(DiagnosticArray, '/diagnostics', keep=200)
-    proc = start_node('kite_winch_driver', 'winch_driver', '-p', 'battery_hold_s:=0.2')
+    proc = start_node('kite_winch_driver', 'winch_driver', '-p', 'battery_hold_s:=0.2', '-p', 'main_peak_hold_s:=0.1')
     seam = FakeSeam(w)
     seam.set(**HEALTHY)
     cmd = InProcessCommander(w, main_v=6.0, storage_v=12.0)

@@ -1,4 +1,6 @@
 """The safety state machine: each trip drives neutral, raises its bit with a cause, and clears as documented."""
+import math
+
 import pytest
 
 from kite_winch_driver import safety as S
@@ -92,41 +94,71 @@ def test_estop_neutral_at_once_latched_and_rearm():
     assert r.run(0.5).main_pulse_us == pytest.approx(1625.0)
 
 
-def test_main_peak_current_trip():
+def test_main_peak_current_trip_after_its_hold():
     r = Rig()
     r.run(0.3)
     r.main_a = -31.0
-    out = r.run(0.1)
+    assert not r.run(2.5).faults                      # a launch may sit above the peak for a while
+    out = r.run(0.6)
     assert neutral(out) and out.faults & S.MAIN_OVERCURRENT and '29 A' in out.cause
-    ok, msg = r.s.rearm(r.t, 'test')
-    assert not ok and 'main current' in msg           # refused while the cause is present
     r.main_a = 0.0
     r.run(0.1)
     assert r.s.rearm(r.t, 'test')[0]
 
 
+def test_main_peak_rearm_refused_while_above_the_peak():
+    r = Rig(main_peak_hold_s=0.02)
+    r.run(0.3)
+    r.main_a = -31.0
+    out = r.run(0.1)
+    assert neutral(out) and out.faults & S.MAIN_OVERCURRENT
+    ok, msg = r.s.rearm(r.t, 'test')
+    assert not ok and 'main current' in msg
+
+
+def test_sensor_rail_counts_as_current_at_the_rail():
+    r = Rig(main_peak_hold_s=0.1)
+    r.run(0.3)
+    for _ in range(40):                               # saturated 1122: ratio 0.0 = -37.9 A
+        r.t += 0.008
+        r.s.on_analog(r.t, 0.0, 0.5, sensor_v_from_1135_voltage(24.0))
+    out = r.s.frame(r.t)
+    assert out.faults & S.MAIN_OVERCURRENT and not out.faults & S.SENSOR_RANGE
+    assert r.s.readings.main_current_a == pytest.approx(-37.8787)
+
+
 def test_single_noisy_sample_above_peak_does_not_trip():
-    r = Rig()
+    r = Rig(main_peak_hold_s=0.02)
     r.run(0.3)
     r.s.on_analog(r.t + 0.001, ratio_from_1122_current(35.0), 0.5, sensor_v_from_1135_voltage(24.0))
     assert not r.run(0.2).faults
 
 
 def test_main_i2t_trip_against_continuous_rating():
-    r = Rig()
+    tau = 60.0
+    r = Rig(main_thermal_time_constant_s=tau)
     r.run(0.2)
     r.main_a = 20.0                                   # below the 29 A peak, above 12.5 A continuous
-    out = r.run(5.0)
-    assert not out.faults
-    # (20^2 - 12.5^2) = 243.75 A^2 per s: the 6850 A^2s budget lasts ~28 s
-    while not r.s.faults and r.t < 40.0:
+    out = None
+    while not r.s.faults and r.t < 60.0:
         out = r.run(0.1)
     assert out.faults & S.MAIN_OVERCURRENT and 'I^2t' in out.cause and neutral(out)
-    assert 0.2 + 28.1 - 0.2 < r.t < 0.2 + 28.1 + 0.2
-    # 12 A forever never trips
-    r2 = Rig()
+    # heat = i^2 (1 - exp(-t / tau)) reaches 12.5^2 at t = -tau ln(1 - 12.5^2 / 20^2)
+    expected = 0.2 - tau * math.log(1 - 12.5 ** 2 / 20.0 ** 2)
+    assert expected - 0.3 < r.t < expected + 0.3
+    ok, msg = r.s.rearm(r.t, 'test')
+    assert not ok and 'hot' in msg                   # must cool first
+    # 12 A (below the rating) never trips, and pauses let a 20 A duty cycle with RMS < 12.5 A run forever
+    r2 = Rig(main_thermal_time_constant_s=tau)
     r2.main_a = 12.0
-    assert not r2.run(60.0).faults
+    assert not r2.run(240.0).faults
+    r3 = Rig(main_thermal_time_constant_s=tau)
+    for _ in range(12):                               # 20 A for 5 s, 0 A for 10 s: RMS 11.5 A
+        r3.main_a = 20.0
+        r3.run(5.0)
+        r3.main_a = 0.0
+        r3.run(10.0)
+    assert not r3.s.faults
 
 
 def test_storage_overspeed_trip():
@@ -171,7 +203,7 @@ def test_sensor_out_of_range_trips_and_keeps_last_good_value():
     r = Rig()
     r.main_a = 5.0
     r.run(0.3)
-    r.s.on_analog(r.t, 0.999, 0.5, sensor_v_from_1135_voltage(24.0))
+    r.s.on_analog(r.t, 1.2, 0.5, sensor_v_from_1135_voltage(24.0))
     out = r.s.frame(r.t)
     assert neutral(out) and out.faults & S.SENSOR_RANGE and 'main current sensor' in out.cause
     assert r.s.readings.main_current_a == pytest.approx(5.0)

@@ -22,10 +22,12 @@ DRIVER_PARAMS: Tuple[ParamSpec, ...] = (
     ParamSpec('watchdog_timeout_s', _D.watchdog_s, 'command older than this: neutral, latched until arm', 0.02, 0.5),
     ParamSpec('servo_frame_s', _D.frame_s, 'R/C servo frame period (50 Hz)', 0.005, 0.1, read_only=True),
     ParamSpec('main_peak_current_a', _D.main_peak_a, 'main drive peak current trip', 1.0, 50.0),
-    ParamSpec('main_peak_hold_s', _D.main_peak_hold_s, 'time above the peak before the trip', 0.0, 1.0),
+    ParamSpec('main_peak_hold_s', _D.main_peak_hold_s, 'time above the peak before the trip', 0.0, 10.0),
     ParamSpec('main_continuous_current_a', _D.main_cont_a, 'main drive continuous current (I^2t reference)',
               1.0, 29.0),
-    ParamSpec('main_i2t_limit_a2s', _D.main_i2t_limit_a2s, 'I^2t budget above the continuous current', 0.0, 1e6),
+    ParamSpec('main_thermal_time_constant_s', _D.main_thermal_time_constant_s,
+              'I^2t: time constant of the heating model (RMS current over about this long vs the continuous '
+              'rating)', 1.0, 7200.0),
     ParamSpec('storage_speed_limit_radps', _D.storage_speed_limit_radps, 'storage motor over-speed trip',
               10.0, 5000.0),
     ParamSpec('storage_speed_hold_s', _D.storage_speed_hold_s, 'time above the speed limit before the trip',
@@ -77,7 +79,7 @@ def safety_settings(v: Mapping[str, Any]) -> Tuple[SafetySettings, List[str]]:
     settings = SafetySettings(
         watchdog_s=v['watchdog_timeout_s'], frame_s=v['servo_frame_s'],
         main_peak_a=v['main_peak_current_a'], main_peak_hold_s=v['main_peak_hold_s'],
-        main_cont_a=v['main_continuous_current_a'], main_i2t_limit_a2s=v['main_i2t_limit_a2s'],
+        main_cont_a=v['main_continuous_current_a'], main_thermal_time_constant_s=v['main_thermal_time_constant_s'],
         storage_speed_limit_radps=v['storage_speed_limit_radps'], storage_speed_hold_s=v['storage_speed_hold_s'],
         storage_unloaded_current_a=v['storage_unloaded_current_a'],
         storage_unloaded_voltage_v=v['storage_unloaded_voltage_v'],

@@ -308,7 +308,7 @@ class WinchDriver(LifecycleNode):
                       main_pulse_us=f'{out.main_pulse_us:.1f}', storage_pulse_us=f'{out.storage_pulse_us:.1f}',
                       main_saturated=out.main_saturated, storage_saturated=out.storage_saturated,
                       battery_v=f'{r.battery_v:.2f}', main_current_a=f'{r.main_current_a:.2f}',
-                      storage_current_a=f'{r.storage_current_a:.2f}', i2t_a2s=f'{r.i2t_a2s:.0f}',
+                      storage_current_a=f'{r.storage_current_a:.2f}', main_rms_current_a=f'{math.sqrt(r.heat_a2):.1f}',
                       storage_speed_radps=f'{r.storage_speed_radps:.0f}', encoder_events=r.encoder_events,
                       command_sequence_gaps=s.sequence_gaps, storage_overdrive=s.window.open)
         if s.faults & ~256:
