@@ -120,8 +120,10 @@ def test_winch_status_goes_to_the_autopilot_link_at_2hz(rig):
         pub.publish(msg)
         return len(ap.messages('WINCH_STATUS')) >= n0 + 5
     assert wait_for(got, 15, poll_s=0.05)
-    rate = (len(ap.messages('WINCH_STATUS')) - n0) / (time.monotonic() - t0)
-    assert 1.0 < rate < 3.5
+    times = [t for t, _ in ap.messages('WINCH_STATUS')[n0:]]
+    rate = (len(times) - 1) / (times[-1] - times[0])  # from the first one: discovery time does not count
+    assert 1.5 < rate < 3.0, rate
+    assert times[0] - t0 < 10
     _, m = ap.messages('WINCH_STATUS')[-1]
     assert m.tension == pytest.approx(10.0, rel=1e-5) and m.line_length == pytest.approx(123.0)
     assert m.speed == pytest.approx(2.5) and m.current == pytest.approx(-9.0) and m.voltage == pytest.approx(24.5)
