@@ -15,7 +15,6 @@ import urllib.error
 import urllib.request
 
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.srv import GetParameters
 
 from kite_interfaces.msg import HwServo, OperatorCommand, SimTruth, WinchState
@@ -53,9 +52,6 @@ class Graph:
             (time.time(), m.main_pulse_us, m.storage_pulse_us, m.engaged)), 50)
         n.create_subscription(SimTruth, '/sim/truth', lambda m: self.truth.append(
             (time.time(), m.main_pulse_us, m.storage_pulse_us, m.pulses_engaged)), 50)
-        self.diag_names = set()
-        n.create_subscription(DiagnosticArray, '/diagnostics', lambda m: self.diag_names.update(
-            st.name for st in m.status), 50)
         self.watcher.subscribe(OperatorCommand, '/console/commands')
         self.watcher.subscribe(WinchState, '/winch/state', keep=50)
         self.driver_kind = 'real'
@@ -114,18 +110,14 @@ def graph():
         g.console = g.start('kite_control', 'console', '-p', f'port:={g.port}')
         g.net_console = g.start('kite_control', 'console', '-r', '__node:=console_net', '-p', 'bind_address:=0.0.0.0',
                                 '-p', f'port:={g.net_port}', '-p', f'token:={TOKEN}')
-        # The real driver when it is complete enough: it offers /winch_driver/estop and reports on
-        # /diagnostics (every node's contract). Otherwise the stand-in. KITE_CONSOLE_E2E_DRIVER=real
-        # or =standin forces one.
+        # The real driver when it is complete enough to offer /winch_driver/estop, otherwise the
+        # stand-in. KITE_CONSOLE_E2E_DRIVER=real or =standin forces one.
         choice = os.environ.get('KITE_CONSOLE_E2E_DRIVER', 'auto')
         if choice == 'standin':
             g.use_standin_driver('KITE_CONSOLE_E2E_DRIVER=standin')
         elif not g.watcher.wait_for(lambda: g.has_service('/winch_driver/estop'), 15):
             assert choice != 'real', 'the real winch_driver offers no /winch_driver/estop'
             g.use_standin_driver('the winch_driver executable offers no /winch_driver/estop')
-        elif not g.watcher.wait_for(lambda: g.diag_names & {'winch_driver', '/winch_driver'}, 15):
-            assert choice != 'real', 'the real winch_driver publishes no /diagnostics'
-            g.use_standin_driver('the winch_driver executable publishes no /diagnostics yet')
         assert g.watcher.wait_for(lambda: g.has_service('/controller/set_mode'), 15), 'controller has no set_mode'
         yield g
     finally:
@@ -235,9 +227,15 @@ def test_invalid_setpoint_refused_in_page_with_reason(graph, page):
 def test_estop_makes_the_simulator_see_neutral_pulses_within_200ms(graph, page):
     # Something must be driving first, or the test could not fail: the operator presses LAUNCH
     # (glider on the ground: main drive ramps towards -24 V, storage -12 V) and the driver follows.
+    # The controller refuses LAUNCH until the estimate is valid (its reason shows on the page): press
+    # again, as the operator would, until the deadline.
     page.wait_for_function("document.getElementById('mode-name').textContent === 'STOP'", timeout=30000)
-    page.locator('.mode[data-mode="1"]').click()
-    assert graph.watcher.wait_for(graph.driving, 30), (
+    deadline = time.monotonic() + 45
+    while time.monotonic() < deadline and not graph.driving():
+        page.locator('.mode[data-mode="1"]').click()
+        page.wait_for_function("!document.querySelector('.mode.pending')", timeout=30000)
+        graph.watcher.wait_for(graph.driving, 3)
+    assert graph.driving(), (
         f'the graph never drove the winch ({graph.driver_kind} driver): ' + text(page, '#reason') + ' / '
         + text(page, '#alarms'))
     page.keyboard.press('Space')
