@@ -377,6 +377,8 @@ def bench_identify(tmp: str) -> dict:
     up.wait(120)
     bag = os.path.join(folder, os.listdir(folder)[0])
     res = subprocess.run([KITE, 'identify', bag, '--json'], capture_output=True, text=True, timeout=300)
+    if res.returncode != 0:
+        return {'run_tail': run.stdout[-300:], 'identify_failed': res.stderr[-600:]}
     got = json.loads(res.stdout)
     m = THESIS_WINCH.main
     truth = {'resistance_ohm': m.resistance_ohm, 'k_e_vs_per_rad': m.k_e_vs_per_rad, 'k_t_nm_per_a': m.k_t_nm_per_a,
