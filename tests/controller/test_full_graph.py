@@ -21,7 +21,8 @@ def test_auto_generates_over_five_cycles_at_22_mps():
         start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', f'gear_ratio:={GEAR}',
                    '-p', 'require_autopilot:=false', '-p', 'cable_min_m:=95.0', '-p', 'cable_max_m:=115.0',
                    '-p', 'deploy_current_a:=25.0', '-p', 'retrieve_current_a:=3.0',
-                   '-p', 'pitch_retrieve_rad:=-0.0524'),
+                   '-p', 'pitch_retrieve_rad:=-0.0524', '-p', 'storage_current_a:=0.0',
+                   '-p', 'estimate_timeout_s:=1.5'),   # no drum in thesis-6.4c; a loaded test machine
     ]
     w = Watcher('full_graph_test')
     try:

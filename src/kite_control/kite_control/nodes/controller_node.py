@@ -169,8 +169,13 @@ class ControllerNode(Node):
             else:
                 self.get_logger().info(self.pm.reason)
         self._seq += 1
+        # arm: for a moment after a mode starts, and whenever the driver reports its watchdog latch or
+        # not-armed hold while we are in an active mode (a hiccup in the commands must not leave the
+        # drives neutral under a controller that believes it is cycling); never after an e-stop
+        relatch = bool(self._faults & P.DRIVER_SELF_CLEARING) and not (self._faults & ~P.DRIVER_SELF_CLEARING) \
+            and self.pm.mode not in (P.MODE_STOP, P.MODE_FAULT)
         cmd = WinchCommand(main_voltage_v=float(d.main_voltage_v), storage_voltage_v=float(d.storage_voltage_v),
-                           sequence=self._seq, arm=self.pm.arm_wanted(ctx.t_s))
+                           sequence=self._seq, arm=self.pm.arm_wanted(ctx.t_s) or relatch)
         now = self.get_clock().now()
         cmd.header.stamp = now.to_msg()
         self.cmd_pub.publish(cmd)
