@@ -91,6 +91,7 @@ class PhidgetBackend(Backend):
         self._lock = threading.Lock()
         self._engaged = False
         self._attach_errors: List[str] = []
+        self.last_error = ''
         self._event_time_s = 0.0
         self.pulse_limits = {'servo_main': (1000.0, 2000.0), 'servo_storage': (1000.0, 2000.0)}
 
@@ -188,10 +189,9 @@ class PhidgetBackend(Backend):
             self._sink.on_device(entry.label, False, f'{entry.label} detached')
 
     def _error(self, entry: _Channel, code: int, text: str) -> None:
-        # saturation / out-of-range error events: the reading is refused by the range check via NaN
-        if entry.key in self._analog:
-            with self._lock:
-                self._analog[entry.key] = math.nan
+        # error events (e.g. a saturated 1122 at launch currents) are kept for diagnostics; the raw reading
+        # itself still arrives and counts as the current at the rail; a reading the library refuses is NaN
+        self.last_error = f'{entry.label}: error event {code} ({text})'
 
     def _setup_encoder(self, entry: _Channel) -> None:
         entry.ch.setDataInterval(int(self._settings['encoder_data_interval_ms']))
