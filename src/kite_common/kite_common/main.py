@@ -17,6 +17,10 @@ def run_node(factory: Callable[[], Node], args=None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # A signal can shut the context down while spin is inside rcl; that is a clean stop too.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             shutdown = getattr(node, 'before_exit', None)
