@@ -45,7 +45,7 @@ if ! ls "$VENV"/.stamp-cmake-* >/dev/null 2>&1; then
   PY_INC=$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')
   NP_INC=$("$VENV/bin/python" -c 'import numpy; print(numpy.get_include())')
   say "repairing hard-coded build paths in .venv/share/*/cmake (python: $PY_INC)"
-  grep -rl --include='*.cmake' '/opt/python/cp311-cp311' "$VENV/share" 2>/dev/null | while read -r f; do
+  { grep -rl --include='*.cmake' '/opt/python/cp311-cp311' "$VENV/share" 2>/dev/null || true; } | while read -r f; do
     sed -i -e "s#/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include#$NP_INC#g" \
            -e "s#/opt/python/cp311-cp311/include/python3.11#$PY_INC#g" "$f"
   done
@@ -56,8 +56,11 @@ fi
 #    their modules need no rebuild; the stamp covers what does (manifests, interfaces, entry points).
 # shellcheck disable=SC1091
 source "$ROOT/scripts/ros_env.sh"
-BUILD_STAMP=$(find src -maxdepth 3 \( -name package.xml -o -name CMakeLists.txt -o -name setup.py \
-  -o -name setup.cfg -o -name '*.msg' -o -name '*.srv' \) -print0 | sort -z | xargs -0 cat | sha256sum | cut -c1-16)
+# (data files -- profiles, scenarios, launch files -- are installed by name, so new ones count too)
+BUILD_STAMP=$( (find src -maxdepth 3 \( -name package.xml -o -name CMakeLists.txt -o -name setup.py \
+  -o -name setup.cfg -o -name '*.msg' -o -name '*.srv' \) -print0 | sort -z | xargs -0 cat;
+  find src -maxdepth 4 \( -path '*/config/*' -o -path '*/scenarios/*' -o -path '*/launch/*' \) -type f | sort) \
+  | sha256sum | cut -c1-16)
 if [ ! -f "ros2_ws/install/.stamp-build-$BUILD_STAMP" ]; then
   say "colcon build of ros2_ws (first run: about two minutes)"
   (cd ros2_ws && colcon --log-base log build --symlink-install --base-paths src \
