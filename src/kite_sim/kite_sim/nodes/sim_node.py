@@ -132,9 +132,18 @@ class SimNode(Node):
         if rt_priority > 0:
             try:
                 os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))  # Linux: this thread
-                return f'SCHED_FIFO {rt_priority}'
             except (OSError, AttributeError) as exc:
                 log.warning(f'realtime_priority {rt_priority} refused ({exc}); trying nice {nice}')
+            else:
+                # and the threads rclpy and DDS have started already: one of them holding the GIL at
+                # normal priority while pre-empted would stall the stepping thread (priority inversion)
+                for tid in os.listdir('/proc/self/task'):
+                    try:
+                        os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(rt_priority))
+                    except OSError:
+                        pass
+                return f'SCHED_FIFO {rt_priority} (all threads)'
+
         try:
             os.setpriority(os.PRIO_PROCESS, 0, nice)
         except OSError as exc:
