@@ -94,3 +94,35 @@ def test_parameters_refused_with_reason_and_changed_at_run_time(graph):
     assert set_param('deploy_current_a', 15.0).successful
     st = w.wait_for_message('/controller/status', 15.0, where=lambda m: m.deploy_current_a == 15.0)
     assert st is not None, proc.output()
+
+
+def test_rearms_a_watchdog_latched_driver_but_not_after_estop(graph):
+    from kite_interfaces.msg import ControllerStatus as CS
+    from kite_interfaces.msg import WinchSensors
+    w, proc = graph
+    sensors_pub = w.node.create_publisher(WinchSensors, '/winch/sensors', 10)
+    flags = {'value': 0}
+
+    def feed():
+        w.feed()
+        sensors_pub.publish(WinchSensors(fault_flags=flags['value']))
+    timer = w.node.create_timer(0.02, feed)
+    try:
+        assert w.wait_for_message('/controller/status', 20.0), proc.output()
+        r = call_mode(w, CS.MODE_DEPLOY)
+        assert r.accepted, r.reason
+        n = w.count('/winch/command')
+        # well after the arm window, the driver reports its watchdog latch: the controller re-arms
+        assert w.wait_for(lambda: w.count('/winch/command') > n + 50, 20.0)
+        flags['value'] = 1 | 256
+        n = w.count('/winch/command')
+        assert w.wait_for(lambda: any(m.arm for m in list(w.messages['/winch/command'])[n:]), 10.0)
+        # an e-stop: FAULT, and no more arming
+        flags['value'] = 2
+        st = w.wait_for_message('/controller/status', 10.0, where=lambda m: m.mode == CS.MODE_FAULT)
+        assert st is not None and '0x2' in st.last_transition_reason
+        n = w.count('/winch/command')
+        assert w.wait_for(lambda: w.count('/winch/command') > n + 25, 10.0)
+        assert not any(m.arm for m in list(w.messages['/winch/command'])[n + 5:])
+    finally:
+        w.node.destroy_timer(timer)

@@ -6,7 +6,7 @@ import pytest
 from helpers.procs import start_node
 from helpers.ros import Watcher
 
-pytestmark = [pytest.mark.integration, pytest.mark.soak]
+pytestmark = [pytest.mark.integration, pytest.mark.soak, pytest.mark.timeout(900)]
 GEAR = '2.0'   # thesis-6.4c: gear 2, deploy 25 A, retrieve 3 A, retrieve pitch -3 deg
 
 
