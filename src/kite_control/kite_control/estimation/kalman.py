@@ -59,6 +59,7 @@ MAX_SPEED_JUMP_RADPS = 400.0   # a speed step up to this (2.5 m/s of cable) is t
 COUNT_INTERVAL_S = 0.008       # the encoder's event interval (1047: 8 ms)
 REINIT_AFTER_REJECTS = 5       # consecutive rejected encoder events: the count jumped, start again from it
 HOLD_S = 0.03                  # no new encoder event for this long: run the filter up to the sample time
+STILL_S = 0.1                  # silent this long: the shaft has not moved a count (the 1047 reports every change)
 CLOCK_LEAK_S_PER_S = 1e-4      # the device-to-receive clock offset may rise this fast (100 ppm clock drift);
 #                                a 0.1 ms error in an event's time is 0.02 rad at 200 rad/s: keep it small
 INIT_SPEED_SIGMA_RADPS = 50.0
@@ -132,7 +133,7 @@ class KalmanEstimator:
         self._dropped_in_row = 0
         self.stats = {'encoder_updates': 0, 'encoder_repeats': 0, 'encoder_late': 0, 'encoder_dropped_late': 0,
                       'encoder_rejected': 0, 'voltage_updates': 0, 'voltage_rejected': 0, 'reinits': 0,
-                      'current_saturated': 0, 'encoder_jumps': 0}
+                      'current_saturated': 0, 'encoder_jumps': 0, 'encoder_still': 0}
         for f in (self._main_i, self._storage_i, self._battery):
             f.reset()
         self._energy.reset()
@@ -369,6 +370,11 @@ class KalmanEstimator:
             new_event = self._encoder(s)
             if not new_event and self._device_time(s) - self._t > HOLD_S:
                 self._advance(self._device_time(s))   # the encoder is silent (standing still, dropped out)
+                if self._t - self._t_enc > STILL_S:
+                    # silence is a measurement: the angle is still that of the last event (a winch standing
+                    # before launch becomes a valid estimate; a dropout while moving is the driver's trip)
+                    if self._update(motor_angle_rad(s.encoder_count), [1.0, 0.0, 0.0], self._x[0], self._r_enc):
+                        self.stats['encoder_still'] += 1
             if self._use_voltage and abs(s.main_current_a) < self._voltage_max_current_a:
                 self._voltage(s)
         if dt is None or dt >= 0.0:
@@ -400,4 +406,11 @@ class KalmanEstimator:
             storage_current_a=i_storage, battery_voltage_v=v_batt, main_applied_voltage_v=s.main_applied_voltage_v,
             storage_applied_voltage_v=s.storage_applied_voltage_v, mech_power_w=p_mech,
             elec_power_generated_w=p_elec, mech_energy_j=e_mech, elec_energy_generated_j=e_elec,
-            valid=self.stats['encoder_updates'] >= 2 and self._P[1][1] < self._valid_sigma2)
+            valid=self._valid())
+
+    def _valid(self) -> bool:
+        if self.stats['encoder_updates'] >= 2 and self._P[1][1] < self._valid_sigma2:
+            return True
+        # standing still: the silence itself bounds the speed to under a count per STILL_S, whatever the
+        # model's (gust-tuned) speed variance says
+        return self.stats['encoder_still'] >= 2 and self._t - self._t_enc > STILL_S
