@@ -135,14 +135,9 @@ class SimNode(Node):
             except (OSError, AttributeError) as exc:
                 log.warning(f'realtime_priority {rt_priority} refused ({exc}); trying nice {nice}')
             else:
-                # and the threads rclpy and DDS have started already: one of them holding the GIL at
-                # normal priority while pre-empted would stall the stepping thread (priority inversion)
-                for tid in os.listdir('/proc/self/task'):
-                    try:
-                        os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(rt_priority))
-                    except OSError:
-                        pass
-                return f'SCHED_FIFO {rt_priority} (all threads)'
+                # this thread and those it starts (the executor's); the DDS threads stay as they are
+                # (all of them at SCHED_FIFO measured no better: docs/perf/sim_node.md)
+                return f'SCHED_FIFO {rt_priority}'
 
         try:
             os.setpriority(os.PRIO_PROCESS, 0, nice)
