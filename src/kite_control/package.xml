@@ -22,6 +22,11 @@
   <exec_depend>pymavlink</exec_depend>
   <exec_depend>mcap</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>kite_winch_driver</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>python3-websockets</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

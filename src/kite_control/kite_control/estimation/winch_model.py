@@ -7,26 +7,18 @@ k_s = pulley ratio / drum radius is its rad per m of cable.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from kite_sim.winch_params import COUNTS_PER_REV, WinchParams
 
-try:  # the driver's conversion is the one source of truth for counts -> metres
-    from kite_winch_driver.conversions import cable_length_from_counts as _driver_length
-except ImportError:  # driver package not installed: the same formula locally (eq 3.25)
-    _driver_length = None
-
-
-def motor_angle_rad(counts: int) -> float:
-    return counts * (2.0 * math.pi / COUNTS_PER_REV)
+# the driver's conversions are the one source of truth for counts -> angle and metres
+from kite_winch_driver.conversions import cable_length_from_counts
+from kite_winch_driver.conversions import motor_angle_from_counts as motor_angle_rad  # noqa: F401 (re-export)
 
 
 def cable_length_m(counts: int, winch: WinchParams) -> float:
     """Cable paid out beyond the count-zero reference, m (eq 3.25: alpha = l * GR / CR)."""
-    if _driver_length is not None:
-        return _driver_length(counts, winch.gear_ratio, winch.capstan_radius_m, COUNTS_PER_REV)
-    return motor_angle_rad(counts) / winch.k
+    return cable_length_from_counts(counts, winch.gear_ratio, winch.capstan_radius_m, COUNTS_PER_REV)
 
 
 @dataclass(frozen=True)
