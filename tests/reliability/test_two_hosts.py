@@ -16,7 +16,7 @@ from rel_results import record
 
 from helpers.procs import Proc, executable
 
-pytestmark = [pytest.mark.integration, pytest.mark.soak]
+pytestmark = pytest.mark.integration   # ~15 s here (load 2)
 HERE = os.path.dirname(__file__)
 WINCH_IP, LAPTOP_IP = '169.254.231.1', '169.254.231.2'
 
