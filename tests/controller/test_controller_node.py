@@ -1,4 +1,6 @@
 """The real controller process over DDS: set_mode accepted/refused with reasons, status, commands, params."""
+import time
+
 import pytest
 
 from helpers.procs import start_node
@@ -110,6 +112,9 @@ def test_rearms_a_watchdog_latched_driver_but_not_after_estop(graph):
     try:
         assert w.wait_for_message('/controller/status', 20.0), proc.output()
         r = call_mode(w, CS.MODE_DEPLOY)
+        deadline = time.monotonic() + 15.0
+        while not r.accepted and 'no winch state' in r.reason and time.monotonic() < deadline:
+            r = call_mode(w, CS.MODE_DEPLOY)   # the fed state has not reached the controller yet
         assert r.accepted, r.reason
         n = w.count('/winch/command')
         # well after the arm window, the driver reports its watchdog latch: the controller re-arms
