@@ -1,4 +1,5 @@
-"""Each installed node executable comes up on the ROS graph and exits 0 within 5 s of SIGINT."""
+"""Each installed node executable comes up on the ROS graph, reports on /diagnostics, and exits 0
+within 5 s of SIGINT."""
 import os
 import signal
 import tempfile
@@ -27,7 +28,9 @@ def test_every_installed_executable_is_a_known_node():
 
 @pytest.fixture(scope='module')
 def watcher():
+    from diagnostic_msgs.msg import DiagnosticArray
     w = Watcher('exe_test_watcher')
+    w.subscribe(DiagnosticArray, '/diagnostics')
     yield w
     w.close()
 
@@ -42,6 +45,9 @@ def test_node_starts_and_stops_on_sigint(watcher, package, exe):
         try:
             assert watcher.wait_for_node(name, 30), f'{exe} not on the graph:\n{proc.output()}'
             assert proc.alive(), proc.output()
+            # every node reports on /diagnostics, under its own name, at least once a second
+            assert watcher.wait_for_message('/diagnostics', 15, where=lambda m: any(
+                st.name.rsplit('/', 1)[-1] == name for st in m.status)), f'{exe}: nothing on /diagnostics'
             proc.signal(signal.SIGINT)
             rc = proc.wait(5.0)
             assert rc == 0, f'{exe} exit {rc} after SIGINT:\n{proc.output()}'

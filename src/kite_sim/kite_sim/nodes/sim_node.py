@@ -165,10 +165,10 @@ class SimNode(Node):
         return ''
 
     def _make_timers(self) -> None:
-        # the rates are read-only: timers made once (remaking timers under the events executor stopped
-        # the other timers of the node, /diagnostics among them)
+        # the rates are read-only: timers made once. (Never name an attribute self._timers: rclpy's Node
+        # keeps its own timer list under that name, and replacing it silently stops the node's other timers.)
         self.schedule = StepSchedule(self.p['step_period_s'], self.p['late_threshold_s'])
-        self._timers = [
+        self._step_timers = [
             self.create_timer(self.p['step_period_s'], self._on_step, clock=self._steady),
             self.create_timer(1.0 / self.p['analog_rate_hz'], self._on_analog, clock=self._steady),
             self.create_timer(1.0 / self.p['truth_rate_hz'], self._on_truth, clock=self._steady),

@@ -61,7 +61,7 @@ class WinchDriver(LifecycleNode):
         self._last_out = Outputs()
         self._last_encoder_events = -1
         self._last_sensor_pub = 0.0
-        self._timers = []
+        self._device_timers = []   # not self._timers: rclpy's Node keeps its own timer list under that name
         self._watchdog_timer = None
         self.sensors_pub = self.create_publisher(WinchSensors, '/winch/sensors', STREAM)
         self.joint_pub = self.create_publisher(JointState, '/winch/joint_states', STREAM)
@@ -111,7 +111,7 @@ class WinchDriver(LifecycleNode):
         frame_s = settings.frame_s
         # the watchdog timer is reset by every command: it fires only when commands stop (no polling)
         self._watchdog_timer = self.create_timer(settings.watchdog_s + WATCHDOG_MARGIN_S, self._on_check)
-        self._timers = [self.create_timer(frame_s, self._on_frame), self._watchdog_timer,
+        self._device_timers = [self.create_timer(frame_s, self._on_frame), self._watchdog_timer,
                         self.create_timer(self.params['battery_publish_period_s'], self._publish_battery)]
         log.info(f"configured with backend '{values['backend']}'")
         return TransitionCallbackReturn.SUCCESS
@@ -142,9 +142,9 @@ class WinchDriver(LifecycleNode):
         self._close()
 
     def _close(self) -> None:
-        for timer in self._timers:
+        for timer in self._device_timers:
             self.destroy_timer(timer)
-        self._timers = []
+        self._device_timers = []
         self._watchdog_timer = None
         if self.core is not None:
             self.core.safety.deactivate()
