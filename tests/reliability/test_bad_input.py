@@ -153,16 +153,12 @@ def _small_bag(tmp_path) -> str:
     return str(next(folder.glob('*.mcap')))
 
 
-FAST_CASES = {('replay', 'truncated to half'), ('report', 'foreign (PNG header)'),
+FAST_CASES = {('replay', 'truncated to half'), ('report', 'foreign (PNG header)'), ('report', 'truncated to half'),
               ('identify', 'corrupt chunk (32 bytes flipped)')}     # the rest: make soak (each is a process)
-REPORT_DEFECT = ('kite report does not warn that a truncated bag ends early: build_report copies bag.problems '
-                 'and bag.truncated before the messages are read (kite_control/bag/report.py)')
 
 
 def _case(tool, label):
     marks = [] if (tool, label) in FAST_CASES else [pytest.mark.soak]
-    if (tool, label) == ('report', 'truncated to half'):
-        marks.append(pytest.mark.xfail(strict=True, reason=REPORT_DEFECT))
     return pytest.param(tool, label, marks=marks, id=f'{tool}-{label}')
 
 

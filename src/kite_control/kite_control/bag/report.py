@@ -157,6 +157,8 @@ def build_report(bag: BagReader, out_dir: str) -> dict:
         summary['missing'].append('/glider/state (no altitude and pitch plots)')
     summary['cycles'] = _cycles_from_status(statuses)
     summary['faults'] = _faults(bag, dec, t0, topics)
+    # each read starts the files' problem lists afresh: take them after the last full read, not before the first
+    summary['truncated'], summary['problems'] = bag.truncated, bag.problems
     with open(os.path.join(out_dir, 'summary.json'), 'w', encoding='utf-8') as f:
         json.dump(summary, f, indent=2, default=float)
     with open(os.path.join(out_dir, 'summary.md'), 'w', encoding='utf-8') as f:
