@@ -1,11 +1,17 @@
 """Headless Chromium for the console tests (Debian's /usr/bin/chromium driven by Playwright)."""
 import os
+import tempfile
 
 CHROMIUM = '/usr/bin/chromium'
 ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
         '--disable-background-networking', '--disable-component-update', '--disable-sync']
 VIEWPORT = {'width': 1366, 'height': 768}
-IMG_DIR = os.path.join(os.path.dirname(__file__), '..', '..', 'docs', 'img')
+# The screenshots in the README and docs/console.md come from these tests: they are written into
+# docs/img with KITE_UPDATE_SCREENSHOTS=1, and otherwise beside the other test output (so a test run
+# leaves the work tree as it was).
+IMG_DIR = (os.path.join(os.path.dirname(__file__), '..', '..', 'docs', 'img')
+           if os.environ.get('KITE_UPDATE_SCREENSHOTS') == '1'
+           else os.path.join(tempfile.gettempdir(), 'kite-console-screenshots'))
 
 
 def launch(playwright):
