@@ -16,7 +16,9 @@ from kite_common.params import ParamSpec, check, find
 
 
 def _descriptor(spec: ParamSpec) -> ParameterDescriptor:
-    d = ParameterDescriptor(description=spec.description, read_only=spec.read_only)
+    # dynamic typing: a value of the wrong type reaches our check, whose refusal names the parameter
+    # (rclpy's own type error does not)
+    d = ParameterDescriptor(description=spec.description, read_only=spec.read_only, dynamic_typing=True)
     if spec.choices is not None:
         d.additional_constraints = 'one of: ' + ', '.join(spec.choices)
     elif spec.kind is float and spec.min is not None and spec.max is not None:
