@@ -7,5 +7,9 @@ fi
 # shellcheck disable=SC1091
 source "$ROOT/scripts/ros_env.sh"
 # colcon's setup script adds the built packages (PYTHONPATH, LD_LIBRARY_PATH, AMENT_PREFIX_PATH).
+# It reads unset variables, so it runs without `set -u` (restored after, for scripts that use it).
+case $- in *u*) _kite_nounset=1; set +u ;; *) _kite_nounset= ;; esac
 # shellcheck disable=SC1091
 COLCON_TRACE= source "$ROOT/ros2_ws/install/setup.bash"
+[ -n "$_kite_nounset" ] && set -u
+unset _kite_nounset
