@@ -53,8 +53,10 @@ def test_sim_profile_records_and_exits_0(tmp_path):
             n += 1
     assert n == sum(counts.values()) > 0
     assert counts.get('/diagnostics', 0) > 5, counts
-    # the sim and the driver were running: the hardware seam and the driver's output are in the bag
-    for topic in ('/hw/encoder', '/winch/sensors', '/winch/command'):
+    # the sim and the driver were running: the hardware seam and the driver's output are in the bag.
+    # (/hw/analog, not /hw/encoder: the glider waits on the ground for the operator and the neutral drive
+    # brakes the winch, so the encoder, which reports only changes, may rightly stay silent.)
+    for topic in ('/hw/analog', '/winch/sensors', '/winch/command'):
         assert counts.get(topic, 0) > 0, (topic, counts)
 
 
