@@ -45,6 +45,15 @@ def snapshot(w, topic):
         return list(w.arrivals[topic]), list(w.messages[topic])
 
 
+def within_range_in_window(times, msgs, t, value_of, target, before_s, after_s):
+    """Distance of target from [min, max] of value_of(truth) over the truth published in the window."""
+    lo, hi = bisect.bisect_left(times, t - before_s), bisect.bisect_right(times, t + after_s)
+    values = [value_of(m) for m in msgs[lo:hi]]
+    if not values:
+        return math.inf
+    return max(0.0, min(values) - target, target - max(values))
+
+
 def closest_in_window(times, msgs, t, value_of, target, before_s, after_s):
     """Smallest |value_of(truth) - target| over the truth published within [t - before_s, t + after_s]."""
     lo, hi = bisect.bisect_left(times, t - before_s), bisect.bisect_right(times, t + after_s)
@@ -70,7 +79,9 @@ def test_attitude_and_position_match_the_truth_within_one_telemetry_period(rig):
         assert yaw_err < 1e-5
         assert closest_in_window(t_truth, truth, t, lambda m: -m.glider_position_m.z, st.relative_altitude_m,
                                  **window) < 0.05
-        assert closest_in_window(t_truth, truth, t, lambda m: m.airspeed_mps, st.airspeed_mps, **window) < 0.05
+        # airspeed moves between two 20 ms truth samples more than a pose does, and the emulator reads the
+        # plant between them: the telemetry must lie within the truth's range over the window
+        assert within_range_in_window(t_truth, truth, t, lambda m: m.airspeed_mps, st.airspeed_mps, **window) < 0.05
         checked += 1
     assert checked >= 20
 
