@@ -62,6 +62,10 @@ def closest_in_window(times, msgs, t, value_of, target, before_s, after_s):
 
 def test_attitude_and_position_match_the_truth_within_one_telemetry_period(rig):
     w, _, _ = rig
+    # compare from one second after the truth stream reached us: before that, truth samples are still
+    # missing at the watcher (discovery) and the launch transient moves the airspeed by ~1 m/s^2
+    first_truth = w.count('/sim/truth')
+    assert w.wait_for(lambda: w.count('/sim/truth') >= first_truth + 50, 30)
     n0 = w.count('/glider/state')
     assert w.wait_for(lambda: w.count('/glider/state') >= n0 + 40, 30)  # 10 telemetry periods x 4 messages
     t_truth, truth = snapshot(w, '/sim/truth')
