@@ -7,8 +7,9 @@ caller can tell that both directions carried every field.
 """
 import sys
 
-import rclpy
 from rclpy.node import Node
+
+from kite_common.main import run_node
 
 sys.path.insert(0, __import__('os').path.dirname(__file__))
 from interface_fill import interface_names, load, seeded  # noqa: E402
@@ -36,16 +37,8 @@ class Peer(Node):
 
 
 def main():
-    rclpy.init()
-    node = Peer(sys.argv[1] if len(sys.argv) > 1 else '/roundtrip')
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(lambda: Peer(sys.argv[1] if len(sys.argv) > 1 else '/roundtrip'), args=[sys.argv[0]])
 
 
 if __name__ == '__main__':
-    main()
+    raise SystemExit(main())

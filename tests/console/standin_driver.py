@@ -7,11 +7,11 @@ both channels neutral at once and latches until re-armed. No safety logic beyond
 import math
 import sys
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 
+from kite_common.main import run_node
 from kite_interfaces.msg import HwAnalog, HwEncoder, HwServo, WinchCommand, WinchSensors
 from kite_interfaces.srv import EStop
 from kite_sim.winch_params import COUNTS_PER_REV
@@ -107,16 +107,8 @@ class StandinDriver(Node):
 
 
 def main():
-    rclpy.init(args=sys.argv)
-    node = StandinDriver()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(StandinDriver, args=sys.argv)
 
 
 if __name__ == '__main__':
-    main()
+    raise SystemExit(main())
