@@ -27,7 +27,8 @@ def test_every_numeric_parameter_has_a_range_and_a_unit_suffix():
     for p in DRIVER_PARAMS:
         if p.kind in (int, float):
             assert p.min is not None and p.max is not None, p.name
-            assert p.name.endswith(units) or p.name in ('counts_per_rev', 'current_ratio_min', 'current_ratio_max'), \
+            assert p.name.endswith(units) or p.name in ('counts_per_rev', 'current_ratio_min', 'current_ratio_max',
+                                                               'realtime_priority'), \
                 p.name
 
 

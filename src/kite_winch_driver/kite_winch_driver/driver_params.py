@@ -7,6 +7,7 @@ from __future__ import annotations
 from typing import Any, List, Mapping, Tuple
 
 from kite_common.params import ParamSpec
+from kite_common.realtime import realtime_spec
 from kite_sim.winch_params import COUNTS_PER_REV, THESIS_WINCH
 from kite_winch_driver.conversions import ChannelLimits
 from kite_winch_driver.safety import SafetySettings
@@ -17,6 +18,7 @@ _W = THESIS_WINCH
 DRIVER_PARAMS: Tuple[ParamSpec, ...] = (
     ParamSpec('backend', 'sim', 'hardware backend (entry point in kite_winch_driver.backends), used at configure',
               choices=('sim', 'phidget')),
+    realtime_spec(30),   # the last line of safety: its watchdog must fire on time
     ParamSpec('autostart', True, 'configure and activate on start-up (retrying configure until it succeeds)'),
     ParamSpec('configure_retry_s', 2.0, 'autostart: seconds between configure attempts', 0.1, 60.0),
     ParamSpec('watchdog_timeout_s', _D.watchdog_s, 'command older than this: neutral, latched until arm', 0.02, 0.5),

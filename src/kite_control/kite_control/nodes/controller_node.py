@@ -22,6 +22,7 @@ from kite_common.main import run_node
 from kite_common.node_params import ParamTable
 from kite_common.params import ParamSpec
 from kite_common.qos import LATCHED, STREAM
+from kite_common.realtime import realtime_spec, request_realtime
 from kite_control.control import phases as P
 from kite_control.control.glider import GliderInfo
 from kite_control.control.settings import ControllerSettings, param_specs
@@ -43,6 +44,7 @@ NODE_SPECS = [
     ParamSpec('start_mode', 'stop', 'mode to enter on its own once state and link are fresh (LAUNCH first '
               'if the glider is on the ground)', choices=tuple(START_MODES)),
     ParamSpec('status_rate_hz', 10.0, 'rate of /controller/status and /glider/pitch_setpoint, Hz', 5.0, 100.0),
+    realtime_spec(20),
 ]
 # Any reliability on the publisher side matches a best-effort subscriber.
 INPUT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -53,6 +55,8 @@ class ControllerNode(Node):
     def __init__(self):
         super().__init__('controller')
         self.params = ParamTable(self, param_specs() + NODE_SPECS, on_change=self._on_params)
+        self.scheduling = request_realtime(self.params['realtime_priority'])   # the 50 Hz deadline
+        self.get_logger().info(f'scheduling: {self.scheduling}')
         self.add_on_set_parameters_callback(self._check_relations)   # runs before the table's range check
         settings = ControllerSettings().with_values({s.name: self.params[s.name] for s in param_specs()}) \
             if not self._relation_problem({}) else ControllerSettings()

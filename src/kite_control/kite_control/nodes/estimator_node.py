@@ -18,6 +18,7 @@ from kite_common.main import run_node
 from kite_common.node_params import ParamTable
 from kite_common.params import ParamSpec
 from kite_common.qos import STREAM
+from kite_common.realtime import realtime_spec, request_realtime
 from kite_common.timeutil import stamp_to_s
 from kite_control.estimation import KALMAN_SPECS, LAG_SPECS, make_estimator
 from kite_control.estimation.base import SensorSample, StateEstimate
@@ -35,6 +36,7 @@ WINCH_SPECS = [
     ParamSpec('main_friction_nms_per_rad', _M.friction_nms_per_rad, 'main motor viscous friction b, N*m*s/rad',
               0.0, 1.0),
     ParamSpec('main_inertia_kgm2', _M.inertia_kgm2, 'inertia on the motor shaft J, kg*m^2', 1e-7, 1.0),
+    realtime_spec(20),
 ]
 SETTING_SPECS = ([dataclasses.replace(s, name='lag.' + s.name) for s in LAG_SPECS]
                  + [dataclasses.replace(s, name='kalman.' + s.name) for s in KALMAN_SPECS])
@@ -64,6 +66,8 @@ class EstimatorNode(Node):
     def __init__(self):
         super().__init__('estimator')
         self.params = ParamTable(self, WINCH_SPECS + SETTING_SPECS, on_change=lambda _c: self._build())
+        self.scheduling = request_realtime(self.params['realtime_priority'])   # keeps up with every sample
+        self.get_logger().info(f'scheduling: {self.scheduling}')
         self._pub = self.create_publisher(WinchState, '/winch/state', STREAM)
         self._sub = self.create_subscription(WinchSensors, '/winch/sensors', self._on_sensors, STREAM)
         self._count = 0

@@ -21,6 +21,7 @@ from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from kite_common.main import run_node
 from kite_common.node_params import ParamTable
 from kite_common.qos import STREAM
+from kite_common.realtime import request_realtime
 from kite_interfaces.msg import WinchCommand, WinchSensors
 from kite_interfaces.srv import EStop
 from kite_winch_driver.backends.base import BackendError, available, load_backend
@@ -55,6 +56,8 @@ class WinchDriver(LifecycleNode):
         specs = [replace(p, choices=tuple(sorted(set(p.choices) | set(available())))) if p.name == 'backend' else p
                  for p in DRIVER_PARAMS]
         self.params = ParamTable(self, specs + _backend_params(), on_change=self._on_params)
+        self.scheduling = request_realtime(self.params['realtime_priority'])
+        self.get_logger().info(f'scheduling: {self.scheduling}')
         self.core: Optional[DriverCore] = None
         self.backend_error = ''
         self._estop_pending: Optional[str] = None
