@@ -4,6 +4,12 @@ The estimator (parameter `estimator`: lag | kalman) and its settings are the cor
 the prefixes `lag.` and `kalman.`; the winch model parameters are shared by both. Changing any of them
 starts a fresh estimator. A message with a non-finite field is answered with the last estimate marked
 invalid (the output stays one-to-one) and the reason is logged and shown on /diagnostics.
+
+Nothing is lost and nothing but the messages counts: each wake-up drains the whole subscription queue
+(the executor hands over one message per wake-up, slower than 125 Hz on a busy machine, or than a replay
+at R = 10), and the estimate depends only on the message contents (header stamp, device event times),
+never on the receive time or a clock. So replaying a bag's /winch/sensors into a fresh estimator
+reproduces its /winch/state bit for bit, header included.
 """
 from __future__ import annotations
 
@@ -69,7 +75,7 @@ class EstimatorNode(Node):
         self.scheduling = request_realtime(self.params['realtime_priority'])   # keeps up with every sample
         self.get_logger().info(f'scheduling: {self.scheduling}')
         self._pub = self.create_publisher(WinchState, '/winch/state', STREAM)
-        self._sub = self.create_subscription(WinchSensors, '/winch/sensors', self._on_sensors, STREAM)
+        self._sub = self.create_subscription(WinchSensors, '/winch/sensors', self._on_wake, STREAM)
         self._count = 0
         self._count_at_report = 0
         self._bad = 0
@@ -94,6 +100,18 @@ class EstimatorNode(Node):
         self.estimator = make_estimator(kind, self._winch(), **settings)
         self._last = None
         self.get_logger().info(f'estimator {kind} (fresh) with {settings}')
+
+    MAX_DRAIN = 1000  # per wake-up, so that timers (/diagnostics) still get their turn
+
+    def _on_wake(self, msg: WinchSensors) -> None:
+        self._on_sensors(msg)
+        sub = self._sub
+        for _ in range(self.MAX_DRAIN):
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, False)
+            if taken is None:
+                return
+            self._on_sensors(taken[0])
 
     def _on_sensors(self, msg: WinchSensors) -> None:
         self._count += 1

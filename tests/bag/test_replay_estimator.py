@@ -1,0 +1,98 @@
+"""Acceptance: a fresh estimator fed by `kite replay --rate 10 --topics /winch/sensors` reproduces the
+recorded /winch/state bit for bit (CDR bytes, header stamp included: the estimator copies the sensor
+message's stamp, it takes nothing from its own receive time or clock).
+
+The recording is a live graph (sim, driver on the sim backend, estimator, controller cycling in AUTO,
+MAVLink bridge, recorder) brought up by `kite up`, so the winch really moves and the Kalman filter sees
+encoder events, silences and steps.
+"""
+import os
+import signal
+import subprocess
+import sys
+
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+
+from kite_control.bag.compare import compare_states
+from kite_control.bag.mcap_reader import open_bag
+
+from helpers.procs import start_node
+from helpers.ros import Watcher
+
+pytestmark = pytest.mark.integration
+
+PROFILE = """\
+description: replay acceptance graph (no console)
+nodes:
+  - {name: sim, package: kite_sim, executable: sim,
+     parameters: {scenario: baseline, mavlink_url: 'udpout:127.0.0.1:%(port)d'}}
+  - {name: winch_driver, package: kite_winch_driver, executable: winch_driver, lifecycle: true,
+     parameters: {backend: sim, autostart: false}}
+  - {name: estimator, package: kite_control, executable: estimator, parameters: {}}
+  - {name: controller, package: kite_control, executable: controller, parameters: {}}
+  - {name: mavlink_bridge, package: kite_control, executable: mavlink_bridge,
+     parameters: {fcu_url: 'udpin:127.0.0.1:%(port)d'}}
+shutdown_order: [controller, winch_driver]
+"""
+# the driver's topics too, so that `kite up` need not wait for the recorder to subscribe to the others
+TOPICS = ('/winch/sensors /winch/state /diagnostics /hw/servo /winch/battery /winch/joint_states '
+          '/winch_driver/transition_event')
+
+
+def _kite() -> str:
+    kite = os.path.join(os.path.dirname(sys.executable), 'kite')
+    return kite if os.path.exists(kite) else 'kite'
+
+
+def _free_udp_port() -> int:
+    import socket
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+def _recorded(w, n):
+    def enough():
+        m = w.last('/diagnostics')
+        return m is not None and any(s.name.endswith('recorder') and any(
+            kv.key == 'messages' and int(kv.value) >= n for kv in s.values) for s in m.status)
+    return enough
+
+
+def test_replayed_sensors_reproduce_the_recorded_states_bit_for_bit(tmp_path):
+    profile = tmp_path / 'graph.yaml'
+    profile.write_text(PROFILE % {'port': _free_udp_port()})
+    up = subprocess.run([_kite(), 'up', '--profile', str(profile), '--headless', '--mode', 'auto',
+                         '--record', str(tmp_path / 'live'), '--duration', '15', '--set', f'recorder.topics={TOPICS}'],
+                        capture_output=True, text=True, timeout=120)
+    assert up.returncode == 0, up.stdout + up.stderr
+    (live,) = list((tmp_path / 'live').iterdir())
+    counts = {t.name: t.message_count for t in open_bag(str(live)).topics()}
+    assert counts.get('/winch/sensors', 0) > 1000, counts  # ~125 Hz for 15 s
+
+    w = Watcher('replay_estimator_watcher')
+    est = start_node('kite_control', 'estimator')
+    rec = start_node('kite_control', 'recorder', '-p', f'output_dir:={tmp_path}', '-p', 'bag_name:=replayed',
+                     '-p', 'topics:=/winch/state', '-p', 'discovery_period_s:=0.2')
+    try:
+        w.subscribe(DiagnosticArray, '/diagnostics')
+        assert w.wait_for(lambda: any(i.node_name == 'recorder' for i in
+                                      w.node.get_subscriptions_info_by_topic('/winch/state')), 30), rec.output()
+        play = subprocess.run([_kite(), 'replay', str(live), '--rate', '10', '--topics', '/winch/sensors',
+                               '--wait-for-subscribers', '30'], capture_output=True, text=True, timeout=120)
+        assert play.returncode == 0, play.stderr
+        assert f'published {counts["/winch/sensors"]} messages' in play.stdout, play.stdout
+        assert w.wait_for(_recorded(w, counts['/winch/sensors']), 30), (est.output(), rec.output())
+        rec.signal(signal.SIGINT)
+        assert rec.wait(20) == 0, rec.output()
+    finally:
+        w.close()
+        est.stop()
+        rec.stop()
+    c = compare_states(str(live), str(tmp_path / 'replayed'))
+    # the live estimator answered every recorded sensor message, one to one
+    assert c.recorded_states == c.sensors and c.sensors_without_state == 0 and c.recorded_states_unpaired == 0, c
+    # and the replayed one reproduced each of those answers exactly
+    assert c.replayed_states == c.recorded_states and c.identical == c.recorded_states, c
+    assert c.exact
