@@ -7,18 +7,16 @@ nothing else) only carries set-points, winch state, the release service and the 
 from __future__ import annotations
 
 import math
-import signal
-import sys
 
-import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, NavSatFix, NavSatStatus
 from std_msgs.msg import Header
 
 from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
+from kite_common.main import run_node
 from kite_common.node_params import ParamTable
 from kite_common.params import ParamSpec
 from kite_common.qos import LATCHED, STREAM
@@ -197,27 +195,8 @@ class BridgeNode(Node):
 
 
 def main(args=None) -> int:
-    # as kite_common.main.run_node, with a multi-threaded executor (the release service waits for an ack)
-    rclpy.init(args=args if args is not None else sys.argv)
-    node = None
-    executor = None
-    try:
-        node = BridgeNode()
-        executor = MultiThreadedExecutor(num_threads=3)
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        # rclpy chains SIGINT to Python's handler: its KeyboardInterrupt may land in this clean-up
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        if node is not None:
-            node.before_exit()
-            if executor is not None:
-                executor.shutdown(timeout_sec=1.0)
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    # a multi-threaded executor: the release service waits for an ack while the link keeps being read
+    return run_node(BridgeNode, args, executor=lambda: MultiThreadedExecutor(num_threads=3))
 
 
 if __name__ == '__main__':
