@@ -17,6 +17,7 @@ import time
 from typing import Callable, Dict, List, Optional
 
 import yaml
+from mcap.data_stream import RecordBuilder
 from mcap.writer import CompressionType, Writer
 
 from kite_control.bag.msgdefs import cached_definition
@@ -63,6 +64,52 @@ def bag_information(files: List[dict], topics: Dict[str, TopicInfo], counts: Dic
     }
 
 
+class PackedChunkIndexes:
+    """The writer's chunk-index list, kept as the serialized records.
+
+    The mcap Writer keeps one ChunkIndex object per chunk until finish() writes the summary: about
+    3.3 KB of Python objects per chunk (a dict of per-channel offsets), and with a flush every 0.5 s
+    that is 12 MB an hour of recording. The same index as its record bytes is about 270 B. The
+    Writer only appends to this list and, in finish(), iterates it calling index.write(builder).
+    """
+
+    class _Records:
+        def __init__(self, data: bytes):
+            self.data = data
+
+        def write(self, builder: RecordBuilder) -> None:
+            builder.write(self.data)
+
+    def __init__(self):
+        self._data = bytearray()
+        self._count = 0
+
+    def append(self, index) -> None:
+        builder = RecordBuilder()
+        index.write(builder)
+        self._data += builder.end()
+        self._count += 1
+
+    def __len__(self) -> int:
+        return self._count
+
+    @property
+    def nbytes(self) -> int:
+        return len(self._data)
+
+    def __iter__(self):
+        if self._count:
+            yield self._Records(bytes(self._data))
+
+
+def _pack_chunk_indexes(writer: Writer) -> PackedChunkIndexes:
+    packed = PackedChunkIndexes()
+    if not isinstance(getattr(writer, '_Writer__chunk_indices', None), list):
+        return packed  # a future mcap version: leave its own bookkeeping alone
+    writer._Writer__chunk_indices = packed
+    return packed
+
+
 class McapFile:
     """One MCAP storage file. Schemas and channels are written when a topic is first created."""
 
@@ -77,6 +124,7 @@ class McapFile:
         if compression not in kind:
             raise BagError(f"compression '{compression}' unknown: one of {', '.join(kind)}")
         self._writer = Writer(self._stream, chunk_size=chunk_size, compression=kind[compression])
+        self.chunk_indexes = _pack_chunk_indexes(self._writer)  # bounded memory on long recordings
         self._writer.start(profile='ros2', library=LIBRARY)
         self._schemas: Dict[str, int] = {}
         self._channels: Dict[str, int] = {}
