@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import random
 import sys
 import threading
 
@@ -14,7 +15,7 @@ CMD_PUBLISHER = os.path.join(os.path.dirname(__file__), 'cmd_publisher.py')
 class FakeSeam:
     """Publishes /hw/encoder and /hw/analog at 125 Hz from a Watcher's node, like kite_sim would."""
 
-    def __init__(self, watcher, period_s: float = 0.008):
+    def __init__(self, watcher, period_s: float = 0.008, noise_a: float = 0.1):
         self.node = watcher.node
         self.enc_pub = self.node.create_publisher(HwEncoder, '/hw/encoder', 50)
         self.analog_pub = self.node.create_publisher(HwAnalog, '/hw/analog', 50)
@@ -23,6 +24,8 @@ class FakeSeam:
         self.main_ratio = None           # override the raw ratio (out-of-range tests)
         self.encoder_on, self.analog_on = True, True
         self.position, self.t = 0, 0.0
+        self.noise_a = noise_a           # a working 1122 is noisy (a frozen reading is a stuck sensor)
+        self.rng = random.Random(3)
         self.timer = self.node.create_timer(period_s, self._tick)
 
     def set(self, **kw):
@@ -33,15 +36,19 @@ class FakeSeam:
     def _tick(self):
         with self.lock:
             self.t += 0.008
+            stamp = self.node.get_clock().now().to_msg()     # when read, as the sim stamps its seam messages
             if self.encoder_on:
                 self.position += 20
-                self.enc_pub.publish(HwEncoder(position=self.position, position_change=20, time_change_ms=8.0,
-                                               event_time_s=self.t))
+                msg = HwEncoder(position=self.position, position_change=20, time_change_ms=8.0, event_time_s=self.t)
+                msg.header.stamp = stamp
+                self.enc_pub.publish(msg)
             if self.analog_on:
-                ratio = self.main_ratio if self.main_ratio is not None else ratio_from_1122_current(self.main_a)
-                self.analog_pub.publish(HwAnalog(main_current_ratio=ratio,
-                                                 storage_current_ratio=ratio_from_1122_current(self.storage_a),
-                                                 battery_sensor_v=sensor_v_from_1135_voltage(self.battery_v)))
+                main_a, storage_a = (x + self.rng.gauss(0.0, self.noise_a) for x in (self.main_a, self.storage_a))
+                ratio = self.main_ratio if self.main_ratio is not None else ratio_from_1122_current(main_a)
+                msg = HwAnalog(main_current_ratio=ratio, storage_current_ratio=ratio_from_1122_current(storage_a),
+                               battery_sensor_v=sensor_v_from_1135_voltage(self.battery_v))
+                msg.header.stamp = stamp
+                self.analog_pub.publish(msg)
 
 
 class InProcessCommander:

@@ -28,7 +28,7 @@ def test_every_numeric_parameter_has_a_range_and_a_unit_suffix():
         if p.kind in (int, float):
             assert p.min is not None and p.max is not None, p.name
             assert p.name.endswith(units) or p.name in ('counts_per_rev', 'current_ratio_min', 'current_ratio_max',
-                                                               'realtime_priority'), \
+                                                               'realtime_priority', 'main_peak_readings'), \
                 p.name
 
 

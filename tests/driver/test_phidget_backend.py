@@ -60,11 +60,12 @@ def feed(core_or_none, clock, main_a=0.0, battery_v=24.0, n=1):
     main = fake.world.channel(fake.VoltageRatioInput, 84416, 0)
     storage = fake.world.channel(fake.VoltageRatioInput, 84416, 1)
     batt = fake.world.channel(fake.VoltageInput, 84416, 2)
-    for _ in range(n):
+    for k in range(n):
         clock.t += 0.008
-        storage.fire(ratio_from_1122_current(0.0))
+        wobble = 0.1 * (k % 3 - 1)          # a working 1122 is noisy: a frozen reading would be a stuck sensor
+        storage.fire(ratio_from_1122_current(0.0 + wobble))
         batt.fire(sensor_v_from_1135_voltage(battery_v))
-        main.fire(ratio_from_1122_current(main_a))
+        main.fire(ratio_from_1122_current(main_a + wobble))
         enc.fire(12, 8.0)
 
 

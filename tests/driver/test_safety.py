@@ -1,5 +1,6 @@
 """The safety state machine: each trip drives neutral, raises its bit with a cause, and clears as documented."""
 import math
+import random
 
 import pytest
 
@@ -13,8 +14,11 @@ FRAME = 0.02
 class Rig:
     """Feeds a Safety like the driver node does: sensors every 8 ms, commands and frames every 20 ms."""
 
-    def __init__(self, **settings):
+    def __init__(self, noise_a=0.1, **settings):
         self.s = Safety(SafetySettings(**settings))
+        self.noise_a = noise_a                    # a working 1122 is noisy: its reading is never frozen
+        self.rng = random.Random(1)
+        self.n = 0
         self.t = 0.0
         self.seq = 0
         self.main_a, self.storage_a, self.battery_v = 0.0, 0.0, 24.0
@@ -26,12 +30,13 @@ class Rig:
     def run(self, duration_s):
         out = None
         end = self.t + duration_s
-        n = 0
         while self.t < end - 1e-9:
             self.t += 0.004
-            n += 1
+            self.n += 1
+            n = self.n
             if n % 2 == 0:
-                self.s.on_analog(self.t, ratio_from_1122_current(self.main_a), ratio_from_1122_current(self.storage_a),
+                self.s.on_analog(self.t, ratio_from_1122_current(self.main_a + self.rng.gauss(0.0, self.noise_a)),
+                                 ratio_from_1122_current(self.storage_a + self.rng.gauss(0.0, self.noise_a)),
                                  sensor_v_from_1135_voltage(self.battery_v))
                 if self.encoder:
                     self.s.on_encoder(self.t, n, self.t)
@@ -94,20 +99,42 @@ def test_estop_neutral_at_once_latched_and_rearm():
     assert r.run(0.5).main_pulse_us == pytest.approx(1625.0)
 
 
-def test_main_peak_current_trip_after_its_hold():
+def feed(r, main_a=None, ratio=None, n=1, storage_a=None):
+    """n analog readings 8 ms apart (a given main current or raw ratio), as the driver receives them."""
+    for _ in range(n):
+        r.t += 0.008
+        main = ratio if ratio is not None else ratio_from_1122_current(main_a)
+        storage = ratio_from_1122_current(r.storage_a if storage_a is None else storage_a)
+        r.s.on_analog(r.t, main, storage, sensor_v_from_1135_voltage(24.0))
+        r.s.on_encoder(r.t, int(r.t * 1000), r.t)
+        r.s.on_command(r.t, r.main_v, r.storage_v, True, 0)
+    return r.s.frame(r.t)
+
+
+def test_main_peak_current_trips_after_four_readings_above_29_a():
     r = Rig()
     r.run(0.3)
-    r.main_a = -31.0
-    assert not r.run(2.5).faults                      # a launch may sit above the peak for a while
-    out = r.run(0.6)
-    assert neutral(out) and out.faults & S.MAIN_OVERCURRENT and '29 A' in out.cause
+    assert not feed(r, -31.0, n=3).faults                 # 3 readings (24 ms): a spike, not yet
+    out = feed(r, -31.0)
+    assert neutral(out) and out.faults & S.MAIN_OVERCURRENT
+    assert '29 A' in out.cause and '4 readings' in out.cause
     r.main_a = 0.0
     r.run(0.1)
     assert r.s.rearm(r.t, 'test')[0]
 
 
+def test_main_peak_needs_consecutive_readings():
+    r = Rig()
+    r.run(0.3)
+    for _ in range(20):                                   # 3 above, 1 below, again and again: spikes
+        feed(r, 33.0, n=3)
+        feed(r, 20.0)
+    assert not r.s.faults
+    assert not feed(r, 28.9, n=10).faults                 # just below the peak, for as long as it likes
+
+
 def test_main_peak_rearm_refused_while_above_the_peak():
-    r = Rig(main_peak_hold_s=0.02)
+    r = Rig()
     r.run(0.3)
     r.main_a = -31.0
     out = r.run(0.1)
@@ -116,19 +143,16 @@ def test_main_peak_rearm_refused_while_above_the_peak():
     assert not ok and 'main current' in msg
 
 
-def test_sensor_rail_counts_as_current_at_the_rail():
-    r = Rig(main_peak_hold_s=0.1)
+def test_sensor_rail_counts_as_current_above_the_peak():
+    r = Rig()
     r.run(0.3)
-    for _ in range(40):                               # saturated 1122: ratio 0.0 = -37.9 A
-        r.t += 0.008
-        r.s.on_analog(r.t, 0.0, 0.5, sensor_v_from_1135_voltage(24.0))
-    out = r.s.frame(r.t)
+    out = feed(r, ratio=0.0, n=4)                         # saturated 1122: ratio 0.0 = -37.9 A
     assert out.faults & S.MAIN_OVERCURRENT and not out.faults & S.SENSOR_RANGE
     assert r.s.readings.main_current_a == pytest.approx(-37.8787)
 
 
 def test_single_noisy_sample_above_peak_does_not_trip():
-    r = Rig(main_peak_hold_s=0.02)
+    r = Rig()
     r.run(0.3)
     r.s.on_analog(r.t + 0.001, ratio_from_1122_current(35.0), 0.5, sensor_v_from_1135_voltage(24.0))
     assert not r.run(0.2).faults
@@ -206,7 +230,7 @@ def test_sensor_out_of_range_trips_and_keeps_last_good_value():
     r.s.on_analog(r.t, 1.2, 0.5, sensor_v_from_1135_voltage(24.0))
     out = r.s.frame(r.t)
     assert neutral(out) and out.faults & S.SENSOR_RANGE and 'main current sensor' in out.cause
-    assert r.s.readings.main_current_a == pytest.approx(5.0)
+    assert r.s.readings.main_current_a == pytest.approx(5.0, abs=0.5)
     r.s.on_analog(r.t, 0.5, 0.5, float('nan'))
     assert not r.s.rearm(r.t, 'test')[0]
 
@@ -287,3 +311,111 @@ def test_storage_unloaded_runaway_trip_and_no_trip_when_loaded():
     r2 = Rig()
     r2.storage_v, r2.storage_a = 2.0, 0.0
     assert not r2.run(2.0).faults
+
+
+class StuckRig(Rig):
+    """A Rig whose main (or storage) 1122 can freeze at its last ratio, as kite_sim's stuck_main_current does."""
+
+    def __init__(self, **kw):
+        super().__init__(**kw)
+        self.frozen = {}
+
+    def freeze(self, which):
+        self.frozen[which] = getattr(self.s.readings, f'{which}_ratio')
+
+    def run(self, duration_s):
+        real = self.s.on_analog
+
+        def on_analog(t, main, storage, batt):
+            real(t, self.frozen.get('main', main), self.frozen.get('storage', storage), batt)
+        self.s.on_analog = on_analog
+        try:
+            return super().run(duration_s)
+        finally:
+            del self.s.on_analog
+
+
+def test_stuck_main_current_sensor_trips_when_the_voltage_moves():
+    r = StuckRig()
+    r.main_a = 5.0
+    r.run(1.0)
+    r.freeze('main')
+    assert not r.run(2.0).faults                     # frozen but nothing moved: a quiet sensor is no proof
+    r.main_v = 2.0                                   # 6 V -> 2 V: a working sensor would read ~22 A less
+    out = r.run(0.03)
+    assert not out.faults                            # moved 1.2 V so far (slew 2500 us/s): not yet
+    out = r.run(0.1)
+    assert neutral(out) and out.faults & S.SENSOR_RANGE
+    assert 'main current sensor stuck at 5.' in out.cause and 'voltage changed by 2.' in out.cause
+    assert 'for 2.0' in out.cause                    # frozen since the freeze
+    ok, msg = r.s.rearm(r.t, 'test')
+    assert not ok and 'stuck' in msg                 # still frozen: refused
+    del r.frozen['main']
+    r.run(0.1)
+    assert r.s.rearm(r.t, 'test')[0]
+
+
+def test_stuck_main_current_sensor_trips_when_the_motor_speed_moves():
+    r = StuckRig()
+    r.main_a = 5.0
+    r.run(1.0)
+    r.freeze('main')
+    r.encoder = False                                # the Rig's own encoder: 0.4 rad/s
+    t = r.t
+    while r.t < t + 1.0 and not r.s.faults:          # now 100 rad/s: 65 counts per 8 ms
+        r.t += 0.008
+        r.s.on_encoder(r.t, int((r.t - t) * 100 * 4096 / (2 * math.pi)), r.t)
+        r.s.on_analog(r.t, r.frozen['main'], ratio_from_1122_current(0.0), sensor_v_from_1135_voltage(24.0))
+        r.s.on_command(r.t, 6.0, 0.0, True, 0)
+        r.s.frame(r.t)
+    assert r.s.faults & S.SENSOR_RANGE and 'motor speed changed by' in r.s.cause
+
+
+def test_stuck_storage_current_sensor_trips():
+    r = StuckRig()
+    r.storage_v, r.storage_a = 6.0, 3.0
+    r.run(1.0)
+    r.freeze('storage')
+    r.storage_v = 10.0
+    out = r.run(1.0)
+    assert neutral(out) and out.faults & S.SENSOR_RANGE and 'storage current sensor stuck at 3.' in out.cause
+
+
+def test_saturated_sensor_is_an_overcurrent_not_a_stuck_sensor():
+    r = Rig()
+    r.run(0.5)
+    r.main_v = 20.0
+    for _ in range(100):
+        feed(r, ratio=1.0)
+    assert r.s.faults & S.MAIN_OVERCURRENT and not r.s.faults & S.SENSOR_RANGE
+
+
+def test_storage_speed_estimate_tolerates_pulse_lag_but_trips_a_real_overspeed():
+    k_e, res = 0.0094, 0.4615
+    r = Rig()
+    r.storage_v, r.storage_a = 4.0, (4.0 - k_e * 1100.0) / res     # drum turning the motor at 1100 rad/s
+    r.run(1.0)
+    assert not r.s.faults
+    r.storage_v = 12.0    # the readings keep showing the 4 V current for 0.2 s (pulses late to the Sabertooth):
+    out = r.run(0.2)      # naive (12 V - R i) / K_e = 1951 rad/s > 1850
+    assert not out.faults and r.s.readings.storage_speed_radps < 1850.0
+    out = r.run(0.4)      # still that current at 12 V after the lag span: the motor really runs at 1951 rad/s
+    assert neutral(out) and out.faults & S.STORAGE_OVERSPEED and 'rad/s' in out.cause
+
+
+def test_late_delivered_readings_are_judged_by_their_reading_times():
+    r = Rig()
+    r.main_a = -20.0
+    r.run(0.5)
+    t_silent = r.t
+    # DDS delivery stalls for 0.4 s: no reading arrives, frames and the watchdog keep running
+    while r.t < t_silent + 0.4:
+        r.t += FRAME
+        r.s.on_command(r.t, 6.0, 0.0, True, 0)
+        r.s.frame(r.t)
+    # then the backlog arrives, encoder and analog interleaved, each stamped when it was read
+    for k in range(1, 51):
+        tk = t_silent + 0.008 * k
+        r.s.on_encoder(tk, 1000 + k, tk)
+        r.s.on_analog(tk, ratio_from_1122_current(-20.0 + 0.1 * (k % 3)), 0.5, sensor_v_from_1135_voltage(24.0))
+    assert not r.s.faults & (S.ENCODER_STALE | S.DEVICE_DETACHED), r.s.cause

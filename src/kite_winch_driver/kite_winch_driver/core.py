@@ -6,7 +6,9 @@ the backend as a SensorSink, possibly on the backend's threads (the Phidget libr
 Locking: `lock` guards the safety state only and is never held while calling the backend or a
 callback, so a library thread delivering an event cannot deadlock against a write in progress.
 Writes take `write_lock` and always send the newest outputs, so a frame computed before a trip can
-never land after the trip's neutral. A new fault asks for a neutral write at once through `urgent`
+never land after the trip's neutral. Readings may carry the time they were taken (the sim's header stamps,
+on our monotonic clock): the safety checks judge them by it, not by when the executor got round to them.
+A new fault asks for a neutral write at once through `urgent`
 (default: write now, on the calling thread; the node routes writes from foreign threads to its
 executor) and is reported through on_fault; each encoder event is reported through on_sensors.
 """
@@ -19,6 +21,9 @@ from typing import Callable, List, Optional, Tuple
 
 from kite_winch_driver.backends.base import Backend
 from kite_winch_driver.safety import Outputs, Readings, Safety, SafetySettings
+
+# A device stamp older than this is not believed (a wrong clock): the reading counts as taken on arrival.
+MAX_READING_AGE_S = 2.0
 
 
 class DriverCore:
@@ -38,17 +43,27 @@ class DriverCore:
         self.frames = 0
 
     # ---- SensorSink (backend threads) ------------------------------------------------------
-    def on_encoder(self, position: int, position_change: int, time_change_ms: float, event_time_s: float) -> None:
+    def reading_time(self, reading_time_s: Optional[float]) -> float:
+        """When a reading was taken on our clock: the backend's figure (the device's stamp) if it has one and
+        it is plausible (not in the future, at most MAX_READING_AGE_S old), else now (its arrival)."""
+        now = self.clock()
+        if reading_time_s is None or not now - MAX_READING_AGE_S <= reading_time_s:
+            return now
+        return min(reading_time_s, now)
+
+    def on_encoder(self, position: int, position_change: int, time_change_ms: float, event_time_s: float,
+                   reading_time_s: Optional[float] = None) -> None:
         with self.lock:
-            self.safety.on_encoder(self.clock(), position, event_time_s)
+            self.safety.on_encoder(self.reading_time(reading_time_s), position, event_time_s)
             readings, outputs = replace(self.safety.readings), replace(self.safety.outputs)
             news = self._neutral_if_new_faults()
         self._report(news, urgent=True)
         self.on_sensors(readings, outputs)
 
-    def on_analog(self, main_ratio: float, storage_ratio: float, battery_sensor_v: float) -> None:
+    def on_analog(self, main_ratio: float, storage_ratio: float, battery_sensor_v: float,
+                  reading_time_s: Optional[float] = None) -> None:
         with self.lock:
-            self.safety.on_analog(self.clock(), main_ratio, storage_ratio, battery_sensor_v)
+            self.safety.on_analog(self.reading_time(reading_time_s), main_ratio, storage_ratio, battery_sensor_v)
             news = self._neutral_if_new_faults()
         self._report(news, urgent=True)
 

@@ -23,10 +23,14 @@ class BackendError(RuntimeError):
 
 
 class SensorSink(Protocol):
-    def on_encoder(self, position: int, position_change: int, time_change_ms: float, event_time_s: float) -> None:
+    """reading_time_s: when the reading was taken, on time.monotonic(), if the backend knows (None: now)."""
+
+    def on_encoder(self, position: int, position_change: int, time_change_ms: float, event_time_s: float,
+                   reading_time_s: Optional[float] = None) -> None:
         ...
 
-    def on_analog(self, main_ratio: float, storage_ratio: float, battery_sensor_v: float) -> None:
+    def on_analog(self, main_ratio: float, storage_ratio: float, battery_sensor_v: float,
+                  reading_time_s: Optional[float] = None) -> None:
         ...
 
     def on_device(self, device: str, attached: bool, cause: str = '') -> None:

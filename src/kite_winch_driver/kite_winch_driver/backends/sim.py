@@ -2,11 +2,14 @@
 
 In: /hw/encoder (HwEncoder, one per encoder event) and /hw/analog (HwAnalog, the InterfaceKit's
 raw readings); out: /hw/servo (HwServo) at every servo frame. The raw values go through the same
-conversions and safety code as the Phidget readings. A silent seam is caught by the driver's sensor
+conversions and safety code as the Phidget readings; each carries the sim's header stamp (when it was
+read), which the safety checks use instead of the arrival time (DDS delivery is late under load).
+A silent seam is caught by the driver's sensor
 timeout (FAULT_DEVICE_DETACHED).
 """
 from __future__ import annotations
 
+import time
 from typing import Any, Mapping, Optional
 
 from rclpy.duration import Duration
@@ -42,15 +45,24 @@ class SimBackend(Backend):
         self._subs = [node.create_subscription(HwEncoder, settings['sim_encoder_topic'], self._on_encoder, STREAM),
                       node.create_subscription(HwAnalog, settings['sim_analog_topic'], self._on_analog, STREAM)]
 
+    def _reading_time(self, stamp) -> Optional[float]:
+        """The sim's stamp (when it took the reading, ROS clock) on our monotonic clock; None if unstamped."""
+        if stamp.sec == 0 and stamp.nanosec == 0:
+            return None
+        age_s = (self._node.get_clock().now().nanoseconds - (stamp.sec * 1_000_000_000 + stamp.nanosec)) * 1e-9
+        return time.monotonic() - max(age_s, 0.0)
+
     def _on_encoder(self, msg: HwEncoder) -> None:
         self.snapshot.position, self.snapshot.event_time_s = msg.position, msg.event_time_s
-        self._sink.on_encoder(msg.position, msg.position_change, msg.time_change_ms, msg.event_time_s)
+        self._sink.on_encoder(msg.position, msg.position_change, msg.time_change_ms, msg.event_time_s,
+                              self._reading_time(msg.header.stamp))
 
     def _on_analog(self, msg: HwAnalog) -> None:
         s = self.snapshot
         s.main_ratio, s.storage_ratio, s.battery_sensor_v = (msg.main_current_ratio, msg.storage_current_ratio,
                                                              msg.battery_sensor_v)
-        self._sink.on_analog(msg.main_current_ratio, msg.storage_current_ratio, msg.battery_sensor_v)
+        self._sink.on_analog(msg.main_current_ratio, msg.storage_current_ratio, msg.battery_sensor_v,
+                             self._reading_time(msg.header.stamp))
 
     def _publish(self, main_us: float, storage_us: float) -> None:
         if self._pub is None:
