@@ -245,8 +245,26 @@ def test_adaptive_reel_in_brakes_first_then_holds_speed_and_trims_pitch():
 def test_adaptive_pitch_is_slew_limited():
     pm = machine(length=210.0)
     assert pm.request_mode(P.MODE_ADAPTIVE)[0]
-    d = pm.update(0.02, state(t=0.02, length=220.0, speed=1.0), glider(t=0.02))
-    assert abs(d.pitch_setpoint_rad - S.pitch_retrieve_rad) <= S.adaptive_pitch_rate_rad_per_s * 0.02 + 1e-12
+    d = pm.update(0.02, state(t=0.02, length=220.0, speed=1.0), glider(t=0.02))   # reel-out, glider at 0 rad
+    step = S.adaptive_pitch_rate_rad_per_s * 0.02
+    assert d.pitch_setpoint_rad == pytest.approx(step)           # from the glider's own pitch toward 27 deg
+    for i in range(2, 12):
+        d = pm.update(0.02 * i, state(t=0.02 * i, length=220.0, speed=1.0), glider(t=0.02 * i))
+    assert d.pitch_setpoint_rad == pytest.approx(11 * step)
+
+
+def test_adaptive_pitch_comes_down_when_airspeed_is_low():
+    slow = P.PhaseMachine(S)
+    fast = P.PhaseMachine(S)
+    for pm, va in ((slow, 16.0), (fast, 25.0)):
+        pm.update(0.0, state(t=0.0, length=220.0), glider(t=0.0, airspeed=va))
+        assert pm.request_mode(P.MODE_ADAPTIVE)[0]
+        for i in range(1, 400):        # 8 s: the slew has arrived
+            d = pm.update(0.02 * i, state(t=0.02 * i, length=220.0, speed=1.0), glider(t=0.02 * i, airspeed=va))
+        pm.last = d
+    guard = S.adaptive_airspeed_gain_rad_per_mps * (S.adaptive_min_airspeed_mps - 16.0)
+    assert fast.last.pitch_setpoint_rad == pytest.approx(S.adaptive_pitch_deploy_rad)
+    assert slow.last.pitch_setpoint_rad == pytest.approx(S.adaptive_pitch_deploy_rad - guard)
 
 
 def test_settings_refuse_bad_values_with_reason():

@@ -80,7 +80,8 @@ def run(scenario_name: str, duration_s: Optional[float] = None, overrides: Seque
     dt = 1.0 / settings.control_rate_hz
 
     rec = {k: [] for k in ('t', 'speed', 'est_speed', 'tension', 'est_tension', 'length', 'mode', 'phase',
-                           'main_v', 'main_i', 'pitch', 'alpha', 'height', 'events', 'airspeed')}
+                           'main_v', 'main_i', 'pitch', 'alpha', 'height', 'events', 'airspeed', 'theta',
+                           'pitch_sp')}
     min_tension, cable_min, cable_max = math.inf, math.inf, -math.inf
     events_seen = 0
     slack_s = 0.0
@@ -153,7 +154,8 @@ def run(scenario_name: str, duration_s: Optional[float] = None, overrides: Seque
                          ('main_v', truth.main_voltage_v), ('main_i', truth.main_current_a),
                          ('pitch', truth.pitch_rad), ('alpha', truth.alpha_rad),
                          ('height', truth.height_m), ('events', truth.events),
-                         ('airspeed', truth.airspeed_mps)):
+                         ('airspeed', truth.airspeed_mps), ('theta', truth.theta_rad),
+                         ('pitch_sp', d.pitch_setpoint_rad)):
                 rec[k].append(v)
     wall = time.perf_counter() - wall0
 

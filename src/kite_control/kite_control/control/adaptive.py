@@ -93,6 +93,18 @@ class AdaptivePolicy:
             p += math.radians(1.0) * (s.adaptive_min_altitude_m - glider.relative_altitude_m)
         return max(s.adaptive_pitch_min_rad, min(s.pitch_deploy_rad, p))
 
+    def airspeed_guard(self, pitch_rad: float, glider: Optional[GliderInfo]) -> float:
+        """Lower the pitch set-point while the airspeed is below adaptive_min_airspeed_mps: a pitch-up
+        at the reel-in -> reel-out turn trades the glider's speed for height (measured: 24 -> 12 m/s in
+        3 s, a stall), and below 15 m/s the aero model (and the glider) stall."""
+        s = self.s
+        if glider is None or not glider.link_ok or glider.airspeed_mps <= 0.0:
+            return pitch_rad
+        deficit = s.adaptive_min_airspeed_mps - glider.airspeed_mps
+        if deficit <= 0.0:
+            return pitch_rad
+        return max(s.adaptive_pitch_min_rad, pitch_rad - s.adaptive_airspeed_gain_rad_per_mps * deficit)
+
     def pitch_out_rad(self) -> float:
         s = self.s
         p = s.adaptive_pitch_deploy_rad + s.adaptive_pitch_deploy_slope_rad_per_mps * (self.wind.wind_mps

@@ -73,6 +73,7 @@ class PhaseMachine:
         self._last_t: Optional[float] = None
         self._invalid_since: Optional[float] = None
         self._pitch_base: Optional[float] = None   # ADAPTIVE's slew starts from the glider's own pitch
+        self._reeling_in = False          # ADAPTIVE: the reel-in's brake has handed over to the speed loop
         self.deploy_current_now_a = settings.deploy_current_a
         self.retrieve_current_now_a = settings.retrieve_current_a
         self.pitch_deploy_now_rad = settings.pitch_deploy_rad
@@ -307,6 +308,7 @@ class PhaseMachine:
             st = replace(st, cable_speed_mps=v, motor_speed_radps=v * s.winch_ratio_per_m)
         if phase != self.phase:
             self.phase = phase
+            self._reeling_in = False
             self._reset_loops(t_s)
         if mode == MODE_AUTO:
             self.deploy_current_now_a, self.retrieve_current_now_a = s.deploy_current_a, s.retrieve_current_a
@@ -315,7 +317,7 @@ class PhaseMachine:
             self.adaptive.wind.update(glider, st.cable_length_m, st.cable_speed_mps, dt)
             if phase == PHASE_REEL_OUT:
                 self.deploy_current_now_a = self.adaptive.reel_out_current_a(st.cable_speed_mps)
-            elif st.cable_speed_mps > s.adaptive_brake_speed_mps:
+            elif not self._reeling_in and st.cable_speed_mps > s.adaptive_brake_speed_mps:
                 # reel-in begins by braking the drum at the peak current (this still generates) while
                 # the pitch comes down at its slew rate: with the reel-in current alone the unloaded
                 # drum overruns the glider and the tether goes slack
@@ -326,13 +328,14 @@ class PhaseMachine:
                 v = s.motor_k_e_vs_per_rad * st.motor_speed_radps - s.motor_resistance_ohm * s.main_current_peak_a
                 return v, self._storage(st, dt), pitch
             else:
+                self._reeling_in = True     # the brake is over for this reel-in, even if the drum slows again
                 self.retrieve_current_now_a = self.adaptive.reel_in_current_a(st.cable_speed_mps,
                                                                               st.battery_voltage_v, dt)
                 self.pitch_retrieve_now_rad = self.adaptive.trim_reel_in_pitch(st.tension_n, glider, dt)
             self.pitch_deploy_now_rad = self.adaptive.pitch_out_rad()
         pitch = pitch_schedule(phase, self.pitch_deploy_now_rad, self.pitch_retrieve_now_rad)   # Figure 6.4
         if mode == MODE_ADAPTIVE:
-            pitch = self._slew(pitch, dt)
+            pitch = self._slew(self.adaptive.airspeed_guard(pitch, glider), dt)
         if phase == PHASE_REEL_OUT:
             if mode == MODE_ADAPTIVE and st.motor_speed_radps < 0.0:
                 # still reeling in after the switch: no torque (V = back emf; the tension floor adds

@@ -86,12 +86,16 @@ class ControllerSettings:
                                                'per s, rad/(N*s)', 0.0, 0.1)
     adaptive_retrieve_tension_n: float = _f(12.0, 'ADAPTIVE reel-in tension target of the pitch trim, N',
                                             0.0, 500.0)
-    adaptive_pitch_rate_rad_per_s: float = _f(1.0, 'ADAPTIVE pitch set-point slew rate limit, rad/s '
+    adaptive_pitch_rate_rad_per_s: float = _f(0.1, 'ADAPTIVE pitch set-point slew rate limit, rad/s '
                                               '(a step from 20 deg down drops the tether slack)', 0.01, 10.0)
     adaptive_brake_speed_mps: float = _f(-0.5, 'ADAPTIVE reel-in starts at the peak current (through zero speed) '
                                          'until the cable speed is below this, m/s (+ pay-out)', -5.0, 10.0)
     adaptive_speed_lead_s: float = _f(0.0, 'ADAPTIVE: speed estimate extrapolated by its acceleration this '
                                       'far ahead (the estimator delay), s', 0.0, 1.0)
+    adaptive_min_airspeed_mps: float = _f(19.0, 'ADAPTIVE: below this airspeed the pitch set-point is lowered '
+                                          '(stall at 15 m/s), m/s', 0.0, 60.0)
+    adaptive_airspeed_gain_rad_per_mps: float = _f(0.05, 'ADAPTIVE pitch reduction per m/s below '
+                                                   'adaptive_min_airspeed_mps, rad/(m/s)', 0.0, 1.0)
     adaptive_pitch_min_rad: float = _f(-6 * DEG, 'ADAPTIVE lowest pitch set-point, rad', -0.5, 0.6)
     adaptive_min_altitude_m: float = _f(25.0, 'ADAPTIVE: below this height the reel-in pitch is raised, m',
                                         0.0, 500.0)
