@@ -32,6 +32,7 @@ def driver_status(w, where=lambda s: True):
 TRIPS = [
     # (name, what the seam does, fault bit, words in the cause)
     ('main_overcurrent', dict(main_a=-33.0), WinchSensors.FAULT_MAIN_OVERCURRENT, 'peak'),
+    ('main_at_sensor_rail', dict(main_ratio=0.0), WinchSensors.FAULT_MAIN_OVERCURRENT, 'peak for 4 readings'),
     ('undervoltage', dict(battery_v=15.0), WinchSensors.FAULT_UNDERVOLTAGE, 'battery'),
     ('storage_overspeed', dict(storage_a=-25.0), WinchSensors.FAULT_STORAGE_OVERSPEED, 'storage motor speed'),
     ('storage_unloaded', dict(storage_a=0.0), WinchSensors.FAULT_STORAGE_OVERSPEED, 'unloaded'),
@@ -49,7 +50,7 @@ def tripping_rig():
     w.subscribe(HwServo, '/hw/servo')
     w.subscribe(WinchSensors, '/winch/sensors', keep=2000)
     w.subscribe(DiagnosticArray, '/diagnostics', keep=200)
-    proc = start_node('kite_winch_driver', 'winch_driver', '-p', 'battery_hold_s:=0.2', '-p', 'main_peak_hold_s:=0.1')
+    proc = start_node('kite_winch_driver', 'winch_driver', '-p', 'battery_hold_s:=0.2')
     seam = FakeSeam(w)
     seam.set(**HEALTHY)
     cmd = InProcessCommander(w, main_v=6.0, storage_v=12.0)
@@ -80,6 +81,7 @@ def test_trip_drives_neutral_and_reports_the_cause(tripping_rig, name, seam_valu
     sensors = w.wait_for_message('/winch/sensors', 10.0, lambda m: m.fault_flags & bit
                                  and stamp_to_s(m.header.stamp) >= t0)
     assert sensors is not None, proc.output()[-2000:]
+    print(f'{name}: fault {stamp_to_s(sensors.header.stamp) - t0:.3f} s after the seam changed')
     assert w.wait_for_message('/hw/servo', 5.0, lambda m: m.main_pulse_us == 1500.0 and m.storage_pulse_us == 1500.0
                               and stamp_to_s(m.header.stamp) >= t0) is not None
     assert w.wait_for(lambda: driver_status(w, lambda s: words in s.message) is not None, 5.0), \
@@ -90,6 +92,6 @@ def test_trip_drives_neutral_and_reports_the_cause(tripping_rig, name, seam_valu
     assert all(m.main_pulse_us == 1500.0 for m in w.messages['/hw/servo'][n:])
     # a re-arm is refused while the cause is present (the storage causes exist only while it is driven,
     # a stale encoder is judged again over encoder_stale_s after the re-arm)
-    if name in ('main_overcurrent', 'undervoltage', 'sensor_range', 'device_detached'):
+    if name in ('main_overcurrent', 'main_at_sensor_rail', 'undervoltage', 'sensor_range', 'device_detached'):
         assert not w.call(EStop, '/winch_driver/estop', EStop.Request(rearm=True, origin='test'), 10.0).success
     assert proc.alive()

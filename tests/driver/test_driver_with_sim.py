@@ -3,6 +3,7 @@
 Skipped if the sim node does not come up. The sim's MAVLink goes to a port nobody listens on.
 """
 import os
+import re
 import signal
 import sys
 import time
@@ -21,7 +22,9 @@ from helpers.procs import Proc, start_node  # noqa: E402
 from helpers.ros import Watcher  # noqa: E402
 
 pytestmark = pytest.mark.integration
-FRAME_S, WATCHDOG_S, JITTER_S = 0.02, 0.1, 0.08  # allowance: scheduling on a loaded 2-core machine
+# acceptance: neutral at the sim within the 100 ms watchdog + one 20 ms frame; JITTER_S is the load allowance
+# (DDS delivery and scheduling on this shared 2-core machine; docs/perf/driver.md has the figures under lock)
+FRAME_S, WATCHDOG_S, JITTER_S = 0.02, 0.1, 0.08
 SIM_PARAMS = ('-p', f'mavlink_url:=udpout:127.0.0.1:{15000 + os.getpid() % 1000}')
 
 
@@ -66,7 +69,8 @@ def test_killed_controller_sim_receives_neutral(rig):
         publisher.signal(signal.SIGKILL)
         publisher.wait(5.0)
         t_kill = time.time()
-        assert truth_pulse(w, 1500.0, 5.0, after=t_kill) is not None      # the sim got neutral
+        truth = truth_pulse(w, 1500.0, 5.0, after=t_kill)                  # the sim got neutral
+        assert truth is not None
         servo = list(w.messages['/hw/servo'])
         last_active = max(i for i, m in enumerate(servo) if m.main_pulse_us > 1600.0)
         first = next(m for m in servo[last_active:] if m.main_pulse_us == 1500.0)
@@ -75,8 +79,13 @@ def test_killed_controller_sim_receives_neutral(rig):
         assert stamps and min(stamps) <= t_first, (len(stamps), t_first, stamps[-3:], t_kill)
         last_cmd = max(t for t in stamps if t <= t_first)
         reaction = t_first - last_cmd
-        print(f'watchdog reaction with the sim: {reaction * 1000:.1f} ms')
+        # when the sim received it: no later than the newest pulse message of the first neutral truth
+        received = stamp_to_s(truth.header.stamp) - truth.pulse_age_s - last_cmd
+        print(f'watchdog: last command -> neutral frame {reaction * 1000:.1f} ms, -> received by the sim '
+              f'<= {received * 1000:.1f} ms (bound {(WATCHDOG_S + FRAME_S) * 1000:.0f} ms + {JITTER_S * 1000:.0f} ms '
+              'load allowance)')
         assert WATCHDOG_S <= reaction <= WATCHDOG_S + FRAME_S + JITTER_S
+        assert received <= WATCHDOG_S + FRAME_S + JITTER_S
     finally:
         publisher.stop()
 
@@ -88,16 +97,29 @@ def test_estop_sim_receives_neutral(rig):
     t_call = time.time()
     resp = w.call(EStop, '/winch_driver/estop', EStop.Request(rearm=False, origin='test'), 10.0)
     assert resp.success
-    assert truth_pulse(w, 1500.0, 5.0, after=t_call) is not None
+    truth = truth_pulse(w, 1500.0, 5.0, after=t_call)
+    assert truth is not None
     assert w.wait_for_message('/winch/sensors', 5.0, lambda m: m.fault_flags & WinchSensors.FAULT_ESTOP)
+    # the driver's side: request in -> neutral frame published (said in the answer), within one frame
+    driver_ms = float(re.search(r'\(([0-9.]+) ms after the request', resp.message).group(1))
+    received = stamp_to_s(truth.header.stamp) - truth.pulse_age_s - t_call
+    print(f'e-stop: driver {driver_ms:.2f} ms (request -> neutral published); call -> received by the sim '
+          f'<= {received * 1000:.1f} ms (includes the service delivery)')
+    assert driver_ms <= FRAME_S * 1000
+    assert received <= 1.0            # service delivery under load: the driver-side figure is the one bounded
 
 
 INJECTED = [
-    # (sim fault, value, commanded (main V, storage V), driver fault bit)
-    ('encoder_dropout', SimFault.Request.FAULT_ENCODER_DROPOUT, 0.0, (6.0, 0.0), WinchSensors.FAULT_ENCODER_STALE),
-    ('battery_sag', SimFault.Request.FAULT_BATTERY_SAG, 9.0, (6.0, 0.0), WinchSensors.FAULT_UNDERVOLTAGE),
-    ('storage_overspeed', SimFault.Request.FAULT_STORAGE_OVERSPEED, 0.0, (0.0, 6.0),
-     WinchSensors.FAULT_STORAGE_OVERSPEED),
+    # (sim fault, value, commanded (main V, storage V), then commanded, driver fault bit, words in the cause)
+    ('encoder_dropout', SimFault.Request.FAULT_ENCODER_DROPOUT, 0.0, (6.0, 0.0), None,
+     WinchSensors.FAULT_ENCODER_STALE, 'no encoder event'),
+    ('battery_sag', SimFault.Request.FAULT_BATTERY_SAG, 9.0, (6.0, 0.0), None, WinchSensors.FAULT_UNDERVOLTAGE,
+     'battery'),
+    ('storage_overspeed', SimFault.Request.FAULT_STORAGE_OVERSPEED, 0.0, (0.0, 6.0), None,
+     WinchSensors.FAULT_STORAGE_OVERSPEED, 'storage'),
+    # a frozen 1122 is only evidence once the drive changes: 6 V -> 2 V must move a working reading by ~20 A
+    ('stuck_main_current', SimFault.Request.FAULT_STUCK_MAIN_CURRENT, 0.0, (6.0, 0.0), (2.0, 0.0),
+     WinchSensors.FAULT_SENSOR_RANGE, 'main current sensor stuck at'),
 ]
 
 
@@ -105,7 +127,10 @@ def test_sim_fault_injection_trips_the_driver(rig):
     """Each sim fault in turn on one sim + driver: trip, neutral at the sim, clear, re-arm."""
     w, start = rig
     procs, cmd = start('encoder_stale_current_a:=1.0', 'battery_hold_s:=0.3')
-    for name, fault, value, command, bit in INJECTED:
+    # both seam streams matched (DDS discovers /hw/analog and /hw/encoder separately): the driver has counted
+    # encoder events, or a stale encoder would be the discovery race, not the fault under test
+    assert w.wait_for_message('/winch/sensors', 30.0, lambda m: m.encoder_events > 5), procs[1].output()[-2000:]
+    for name, fault, value, command, then, bit, words in INJECTED:
         cmd.main_v, cmd.storage_v = command
         t_rearm = time.time()
         assert w.wait_for(lambda: w.call(EStop, '/winch_driver/estop', EStop.Request(rearm=True, origin='test'),
@@ -118,10 +143,13 @@ def test_sim_fault_injection_trips_the_driver(rig):
         t0 = time.time()
         resp = w.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=fault, active=True, value=value), 10.0)
         assert resp.success, resp.message
+        if then is not None:
+            cmd.main_v, cmd.storage_v = then
         sensors = w.wait_for_message('/winch/sensors', 10.0, lambda m, b=bit, t1=t0: m.fault_flags & b
                                      and stamp_to_s(m.header.stamp) >= t1)
         assert sensors is not None, f'{name}: no trip\n' + procs[1].output()[-2000:]
         assert truth_pulse(w, 1500.0, 5.0, after=t0) is not None
+        assert words in procs[1].output(), procs[1].output()[-2000:]
         print(f'{name}: driver fault after {stamp_to_s(sensors.header.stamp) - t0:.2f} s')
         resp = w.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=fault, active=False), 10.0)
         assert resp.success, resp.message

@@ -66,6 +66,7 @@ class WinchDriver(LifecycleNode):
         self._last_sensor_pub = 0.0
         self._device_timers = []   # not self._timers: rclpy's Node keeps its own timer list under that name
         self._watchdog_timer = None
+        self.estop_neutral_ms = math.nan   # last e-stop: request callback entered -> neutral frame published
         self.sensors_pub = self.create_publisher(WinchSensors, '/winch/sensors', STREAM)
         self.joint_pub = self.create_publisher(JointState, '/winch/joint_states', STREAM)
         self.battery_pub = self.create_publisher(BatteryState, '/winch/battery', 10)
@@ -176,6 +177,7 @@ class WinchDriver(LifecycleNode):
             self.get_logger().warning(refused, throttle_duration_sec=1.0)
 
     def _on_estop(self, request: EStop.Request, response: EStop.Response) -> EStop.Response:
+        t_request = time.monotonic()
         origin = request.origin or 'unknown'
         if self.core is None:
             if request.rearm:
@@ -190,7 +192,9 @@ class WinchDriver(LifecycleNode):
             if ok:
                 self._estop_pending = None
         else:
-            ok, message, faults = self.core.estop(origin)
+            ok, message, faults = self.core.estop(origin)        # neutral written (published) inside
+            self.estop_neutral_ms = (time.monotonic() - t_request) * 1000.0
+            message += f' ({self.estop_neutral_ms:.2f} ms after the request reached the driver)'
         line = f"{'rearm' if request.rearm else 'e-stop'} from {origin}: {message}"
         if ok and request.rearm:
             self.get_logger().info(line)
@@ -301,7 +305,8 @@ class WinchDriver(LifecycleNode):
 
     def _report(self):
         state = self._state_machine.current_state[1]
-        values = {'state': state, 'backend': self.params['backend']}
+        values = {'state': state, 'backend': self.params['backend'], 'scheduling': self.scheduling,
+                  'estop_neutral_ms': f'{self.estop_neutral_ms:.2f}'}
         if self.core is None:
             level = ERROR if self.backend_error else WARN
             return level, self.backend_error or f'{state}: no devices open', values
