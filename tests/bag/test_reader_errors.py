@@ -88,6 +88,32 @@ def test_damaged_chunk_is_reported_and_the_rest_before_it_kept(good, tmp_path):
     bag = open_bag(str(tmp_path / 'bad.mcap'))
     seqs = [msgs.decode(m.data, CMD).sequence for m in bag.messages()]
     assert bag.problems and seqs == list(range(len(seqs))) and 0 < len(seqs) < 2000
+    # called damaged, with the chunk's own byte offset: not a crash ("ends early") and not a vague place
+    assert f'is damaged: the chunk (record) at byte {victim.chunk_start_offset} is corrupt' in bag.problems[0]
+    assert 'ends early' not in bag.problems[0]
+
+
+def test_damaged_chunk_header_is_damage_not_an_early_end(good, tmp_path):
+    msgs, path = good
+    data = bytearray(path.read_bytes())
+    with open(path, 'rb') as f:
+        first = make_reader(f).get_summary().chunk_indexes[0]
+    for i in range(32):  # 32 bytes flipped inside the first chunk's header fields
+        data[first.chunk_start_offset + 40 + i] ^= 0xFF
+    (tmp_path / 'bad.mcap').write_bytes(bytes(data))
+    bag = open_bag(str(tmp_path / 'bad.mcap'))
+    assert list(bag.messages()) == []
+    assert 'is damaged' in bag.problems[0] and 'ends early' not in bag.problems[0], bag.problems
+
+
+def test_header_cut_off_says_why(good, tmp_path):
+    _msgs, path = good
+    (tmp_path / 'cut.mcap').write_bytes(path.read_bytes()[:40])
+    with pytest.raises(BagError) as err:
+        open_bag(str(tmp_path / 'cut.mcap'))
+    text = str(err.value)
+    reason = text.split('MCAP header unreadable:', 1)[1].strip()
+    assert 'cut.mcap' in text and 'ends inside a record' in reason and '40 bytes' in reason, text
 
 
 def test_recovery_makes_a_truncated_bag_readable_by_rosbags(good, tmp_path):

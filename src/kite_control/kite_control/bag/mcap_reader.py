@@ -12,9 +12,9 @@ import struct
 from typing import Dict, Iterable, Iterator, List, Optional
 
 import yaml
-from mcap.exceptions import McapError
+from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+from mcap.stream_reader import CRCValidationError, StreamReader
 
 from kite_control.bag.storage import EXTENSION, BagError, BagMessage, TopicInfo
 
@@ -25,6 +25,17 @@ except ImportError:  # no zstd: chunks compressed with it are refused by the mca
     ZstdError = McapError
 # What a cut-off or damaged file raises inside the mcap library (lz4 raises RuntimeError).
 _READ_ERRORS = (McapError, ZstdError, struct.error, ValueError, RuntimeError, EOFError, KeyError)
+# A record cut off by the end of the file raises one of these; anything else is a record with bad content.
+_END_ERRORS = (EndOfFile, EOFError, struct.error)
+_DAMAGE_ERRORS = (CRCValidationError, ZstdError)  # a whole chunk whose bytes are wrong
+
+
+def _reason(exc: BaseException, size: int, where: int) -> str:
+    """Say what went wrong even when the exception's own text is empty (EndOfFile(), struct.error)."""
+    text = str(exc)
+    if isinstance(exc, _END_ERRORS) or not text:
+        return f'{type(exc).__name__}: the file ends inside a record ({size} bytes in all, read up to {where})'
+    return f'{type(exc).__name__}: {text}'
 
 
 def _check_file(path: str) -> None:
@@ -55,10 +66,14 @@ class McapFileReader:
 
     def _check_profile(self) -> None:
         with open(self.path, 'rb') as f:
+            size = os.path.getsize(self.path)
             try:
                 header = next(iter(StreamReader(f, record_size_limit=1 << 20).records))
-            except (StopIteration, *_READ_ERRORS) as exc:
-                raise BagError(f'{self.path}: MCAP header unreadable: {exc or "file ends inside it"}') from None
+            except StopIteration:
+                raise BagError(f'{self.path}: MCAP header unreadable: no record after the magic '
+                               f'({size} bytes in all)') from None
+            except _READ_ERRORS as exc:
+                raise BagError(f'{self.path}: MCAP header unreadable: {_reason(exc, size, f.tell())}') from None
         if not isinstance(header, Header):
             raise BagError(f'{self.path}: MCAP file does not start with a header record')
         if header.profile != 'ros2':
@@ -68,20 +83,30 @@ class McapFileReader:
     def _records(self) -> Iterator[object]:
         """Every readable record in file order; stops at the first unreadable byte and says why."""
         self.truncated, self.problems, footer_seen = False, [], False
+        size = os.path.getsize(self.path)
         with open(self.path, 'rb') as f:
             reader = StreamReader(f, validate_crcs=True)
+            start = f.tell()  # where the record being read starts (a chunk's records come out after all of it)
             try:
                 for record in reader.records:
                     if isinstance(record, Footer):
                         footer_seen = True
                     yield record
+                    start = f.tell()
             except _READ_ERRORS as exc:
                 where = f.tell()
+                if not isinstance(exc, _END_ERRORS):
+                    # a whole record whose content is wrong: bad disk, copy or edit, not a crash
+                    what = (f'is damaged: the chunk (record) at byte {start} is corrupt'
+                            if isinstance(exc, _DAMAGE_ERRORS) else f'is damaged at byte {start}')
+                    self.problems.append(f'{self.path}: {what} ({size} bytes in all): {_reason(exc, size, where)}; '
+                                         'read what came before it')
+                    self.truncated = not footer_seen
+                    return
                 self.truncated = not footer_seen
                 what = 'ends early (no summary: recorder killed?)' if self.truncated else 'is damaged'
-                self.problems.append(f'{self.path}: {what} near byte {where} of {os.path.getsize(self.path)}: '
-                                     f'{type(exc).__name__}: {exc or "the file ends inside a record"}; '
-                                     'read what came before')
+                self.problems.append(f'{self.path}: {what} near byte {where} of {size}: '
+                                     f'{_reason(exc, size, where)}; read what came before')
 
     def messages(self, topics: Optional[Iterable[str]] = None) -> Iterator[BagMessage]:
         wanted = set(topics) if topics else None
