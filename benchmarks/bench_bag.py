@@ -8,9 +8,13 @@
    (default 600 s): sequence numbers and counters against what the bag holds (no drops), the bag
    read by rosbags with its own definitions, summary and CRCs verified by the mcap library;
 4. replay drives the estimator: that bag's /winch/sensors replayed at R = 10 into a fresh estimator
-   node, its /winch/state recorded, and compared with the recorded /winch/state stamp by stamp.
+   node, its /winch/state recorded, and compared with the recorded /winch/state byte for byte;
+5. identification through the graph (kite up --profile identify-sim, the Figure 9.3 sequence);
+6. recorder memory (only with --memory-s S): the recorder's RSS while a publisher sends ~400 msgs/s
+   over 19 topics for S s (the 10-minute acceptance: --memory-s 600).
 
-Run from the repository root with env.sh sourced: python benchmarks/bench_bag.py [--duration S].
+Run from the repository root with env.sh sourced: python benchmarks/bench_bag.py [--duration S]
+(default 120 s, about 5 minutes in all; the 10-minute acceptance run: --duration 600).
 """
 from __future__ import annotations
 
@@ -116,14 +120,16 @@ from rclpy.node import Node
 from kite_common.qos import STREAM
 from kite_interfaces.msg import WinchSensors
 rate, dur = float(sys.argv[1]), float(sys.argv[2])
-rclpy.init(); n = Node('bench_pub'); p = n.create_publisher(WinchSensors, '/bench/sensors', STREAM)
-while n.count_subscribers('/bench/sensors') == 0: rclpy.spin_once(n, timeout_sec=0.05)
+ntop = int(sys.argv[3]) if len(sys.argv) > 3 else 1
+names = ['/bench/sensors'] + [f'/bench/sensors{i}' for i in range(1, ntop)]
+rclpy.init(); n = Node('bench_pub'); pubs = [n.create_publisher(WinchSensors, t, STREAM) for t in names]
+while any(n.count_subscribers(t) == 0 for t in names): rclpy.spin_once(n, timeout_sec=0.05)
 time.sleep(1.0)
 t0 = time.monotonic(); k = 0
 while time.monotonic() - t0 < dur:
     due = int((time.monotonic() - t0) * rate)
     while k < due:
-        p.publish(WinchSensors(encoder_events=k)); k += 1
+        pubs[k % ntop].publish(WinchSensors(encoder_events=k)); k += 1
     time.sleep(0.002)
 print('SENT', k, time.monotonic() - t0, flush=True)
 time.sleep(1.0)
@@ -322,38 +328,30 @@ def check_bag(bag_path: str) -> dict:
 
 # --- 4. replay drives the estimator ---------------------------------------------------------
 def bench_replay_estimator(tmp: str, bag_path: str) -> dict:
+    from kite_control.bag.compare import compare_states
+    from kite_control.bag.mcap_reader import open_bag
     out_dir = os.path.join(tmp, 'replayed')
     est = subprocess.Popen([exe('kite_control', 'estimator'), '--ros-args', '-r', '__node:=estimator'],
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     rec = subprocess.Popen([exe('kite_control', 'recorder'), '--ros-args', '-p', f'output_dir:={out_dir}',
                             '-p', 'bag_name:=b', '-p', 'topics:=/winch/state'],
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    n_sensors = sum(t.message_count for t in open_bag(bag_path).topics() if t.name == '/winch/sensors')
+    folder = os.path.join(out_dir, 'b')
     try:
-        time.sleep(3.0)  # discovery of the two nodes; the replay waits for its subscriber itself
+        # the recorder has subscribed to the estimator's output once its channel is in the file
+        wait(lambda: os.path.exists(os.path.join(folder, 'b_0.mcap'))
+             and os.path.getsize(os.path.join(folder, 'b_0.mcap')) > 200, 60)
         rp = subprocess.run([KITE, 'replay', bag_path, '--rate', '10', '--topics', '/winch/sensors',
                              '--wait-for-subscribers', '30'], capture_output=True, text=True, timeout=900)
-        time.sleep(2.0)
+        # every answer is in (the replay waits 1 s at the end; the queue drains after that)
+        wait(lambda: False, 3.0)
     finally:
         for p in (rec, est):
             p.send_signal(signal.SIGINT)
             p.wait(30)
-    orig_bag, orig_store = decode_all(bag_path)
-    new_bag, new_store = decode_all(os.path.join(out_dir, 'b'))
-
-    def by_stamp(bag, store):
-        d = {}
-        for m in bag.messages(['/winch/state']):
-            s = store.deserialize_cdr(m.data, m.type)
-            d[s.header.stamp.sec * 1_000_000_000 + s.header.stamp.nanosec] = s
-        return d
-    a, b = by_stamp(orig_bag, orig_store), by_stamp(new_bag, new_store)
-    common = sorted(set(a) & set(b))
-    fields = ['cable_length_m', 'cable_speed_mps', 'tension_n', 'motor_speed_radps', 'mech_energy_j']
-    worst = {f: max((abs(getattr(a[k], f) - getattr(b[k], f)) for k in common), default=None) for f in fields}
-    exact = sum(1 for k in common if all(getattr(a[k], f) == getattr(b[k], f) for f in fields))
-    return {'replay_stdout': rp.stdout.strip()[-300:], 'recorded_states': len(a), 'replayed_states': len(b),
-            'matched_by_stamp': len(common), 'bit_exact_on_fields': exact, 'max_abs_difference': worst,
-            'fields': fields}
+    c = compare_states(bag_path, folder)
+    return dict(c.as_dict(), replay_stdout=rp.stdout.strip()[-300:], bag_sensors=n_sensors)
 
 
 # --- 5. identification through the whole path --------------------------------------------------
@@ -388,9 +386,56 @@ def bench_identify(tmp: str) -> dict:
             'notes': got['notes']}
 
 
+# --- 6. recorder memory ----------------------------------------------------------------------
+def rss_mb(pid: int) -> float:
+    with open(f'/proc/{pid}/status') as f:
+        for line in f:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024
+    return float('nan')
+
+
+def bench_memory(tmp: str, duration_s: float, rate: float = 400.0, topics: int = 19) -> dict:
+    """The recorder's RSS every 30 s while ~rate msgs/s arrive over `topics` topics; growth from the
+    sample at 60 s (start-up, discovery and the allocator's first arenas done) to the end."""
+    rec = subprocess.Popen([exe('kite_control', 'recorder'), '--ros-args', '-p', f'output_dir:={tmp}',
+                            '-p', 'bag_name:=memory'], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    wait(lambda: False, 1.0)
+    pub = subprocess.Popen([sys.executable, '-c', PUBLISHER, str(rate), str(duration_s), str(topics)],
+                           stdout=subprocess.PIPE, text=True)
+    samples, t0 = [], time.monotonic()
+    while pub.poll() is None:
+        samples.append((round(time.monotonic() - t0, 1), round(rss_mb(rec.pid), 2)))
+        wait(lambda: pub.poll() is not None, 30.0, poll=0.5)
+    out = pub.stdout.read()
+    rec.send_signal(signal.SIGINT)
+    rec.wait(60)
+    bag, _store = decode_all(os.path.join(tmp, 'memory'))
+    recorded = sum(t.message_count for t in bag.topics() if t.name.startswith('/bench/'))
+    base = next((m for t, m in samples if t >= 60.0), samples[0][1])
+    end = samples[-1][1]
+    return {'duration_s': duration_s, 'rate_msgs_per_s': rate, 'topics': topics,
+            'sent': int(out.split()[1]) if out.startswith('SENT') else 0, 'recorded': recorded,
+            'rss_mb_at_60_s': base, 'rss_mb_at_end': end, 'growth_percent_from_60_s': 100 * (end - base) / base,
+            'rss_samples_s_mb': samples}
+
+
+def keep(path: str, keep_dir: str, name: str) -> None:
+    if keep_dir and os.path.isdir(path):
+        os.makedirs(keep_dir, exist_ok=True)
+        shutil.move(path, os.path.join(keep_dir, name))
+    else:
+        shutil.rmtree(path, ignore_errors=True)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    ap.add_argument('--duration', type=float, default=600.0, help='kite up acceptance run length, s')
+    ap.add_argument('--duration', type=float, default=120.0,
+                    help='kite up acceptance run length, s (the 10-minute acceptance: 600)')
+    ap.add_argument('--memory-s', type=float, default=0.0,
+                    help='also measure the recorder memory over this long, s (the acceptance: 600)')
+    ap.add_argument('--identify-runs', type=int, default=1, help='identification runs through the graph')
+    ap.add_argument('--keep-bags', default='', metavar='DIR', help='move the recorded bags here instead of deleting')
     ap.add_argument('--skip', nargs='*', default=[], choices=['replay', 'cpu', 'up', 'estimator', 'identify'])
     args = ap.parse_args(argv)
     tmp = tempfile.mkdtemp(prefix='bench-bag-')
@@ -416,10 +461,19 @@ def main(argv=None) -> int:
                 results['replay_drives_estimator'] = bench_replay_estimator(tmp, bag)
                 print('replay -> estimator:', results['replay_drives_estimator'], flush=True)
         if 'identify' not in args.skip:
-            results['identify_through_the_graph'] = bench_identify(tmp)
-            print('identify:', results['identify_through_the_graph'], flush=True)
+            runs = []
+            for _ in range(args.identify_runs):
+                runs.append(dict(bench_identify(tmp), load_avg=os.getloadavg()))
+                print('identify:', runs[-1], flush=True)
+                keep(os.path.join(tmp, 'identify'), args.keep_bags, f'identify{len(runs)}')
+            results['identify_through_the_graph'] = runs
+        if args.memory_s > 0:
+            results['recorder_memory'] = bench_memory(tmp, args.memory_s)
+            print('memory:', {k: v for k, v in results['recorder_memory'].items() if k != 'rss_samples_s_mb'},
+                  flush=True)
     finally:
         results[machine_key]['load_avg_at_end'] = os.getloadavg()
+        keep(os.path.join(tmp, 'up'), args.keep_bags, 'up')
         os.makedirs(os.path.dirname(OUT_JSON), exist_ok=True)
         with open(OUT_JSON, 'w') as f:
             json.dump(results, f, indent=2, default=str)
