@@ -124,3 +124,53 @@ def test_unwritable_output_is_reported_and_the_node_stays_up(tmp_path):
     finally:
         rec.stop()
         w.close()
+
+
+def _recorder_values(w, pred, timeout_s=20):
+    diag = w.wait_for_message('/diagnostics', timeout_s, lambda m: any(
+        s.name.endswith('recorder') and pred({kv.key: kv.value for kv in s.values}) for s in m.status))
+    return None if diag is None else {kv.key: kv.value for s in diag.status if s.name.endswith('recorder')
+                                      for kv in s.values}
+
+
+def test_record_service_stops_and_starts_bags(tmp_path):
+    from std_srvs.srv import SetBool
+    w = Watcher('record_srv_watcher')
+    rec = _recorder(tmp_path, 'first', '-p', 'topics:=/winch/command', '-p', 'record_on_start:=false')
+    try:
+        w.subscribe(DiagnosticArray, '/diagnostics')
+        pub = Publisher(w, '/winch/command', 100.0)
+        assert w.wait_for(lambda: w.node.count_subscribers('/winch/command') > 0, 30), rec.output()
+        # not recording yet: said on /diagnostics, nothing written
+        assert _recorder_values(w, lambda v: v.get('recording') == 'false') is not None, rec.output()
+        assert not (tmp_path / 'first').exists()
+        r = w.call(SetBool, '/recorder/record', SetBool.Request(data=True), 20)
+        assert r.success and 'recording into' in r.message and r.message.endswith('first'), r.message
+        started = len(pub.sent)
+        v = _recorder_values(w, lambda v: v.get('recording') == 'true' and int(v.get('messages', 0)) > 50)
+        assert v is not None and v['bag'].endswith('first'), rec.output()
+        again = w.call(SetBool, '/recorder/record', SetBool.Request(data=True), 20)
+        assert again.success and 'already recording' in again.message
+        r = w.call(SetBool, '/recorder/record', SetBool.Request(data=False), 20)
+        stopped = len(pub.sent)
+        assert r.success and 'bag finished' in r.message, r.message
+        assert _recorder_values(w, lambda v: v.get('recording') == 'false'
+                                and v.get('last_finished', '').endswith('first')) is not None
+        # the first bag is finished (summary, metadata.yaml) while the node runs on
+        with AnyReader([tmp_path / 'first']) as reader:
+            n_first = reader.message_count
+        assert 0 < n_first <= stopped - started + 5  # no more than was sent while recording (+ queued ones)
+        assert w.wait_for(lambda: len(pub.sent) > stopped + 100, 20)  # sent while stopped: not recorded
+        r = w.call(SetBool, '/recorder/record', SetBool.Request(data=True), 20)
+        assert r.success and r.message.endswith('first_2'), r.message
+        assert _recorder_values(w, lambda v: v.get('bag', '').endswith('first_2')
+                                and int(v.get('messages', 0)) > 20) is not None
+        rec.signal(signal.SIGINT)
+        assert rec.wait(20) == 0, rec.output()
+    finally:
+        w.close()
+    _bag1, s1 = _seqs(str(tmp_path / 'first'))
+    _bag2, s2 = _seqs(str(tmp_path / 'first_2'))
+    assert s1 == list(range(s1[0], s1[0] + len(s1))) and s2 == list(range(s2[0], s2[0] + len(s2)))
+    assert s2[0] - s1[-1] > 100  # the pause is a gap between the two bags
+    assert len(s1) == n_first

@@ -3,6 +3,10 @@
 New topics are picked up while running (graph polled every discovery_period_s). SIGINT/SIGTERM
 finish the bag (summary, metadata.yaml); a SIGKILL loses at most about flush_period_s of data.
 The bag's folder, file, size and message count are on /diagnostics.
+
+/recorder/record (std_srvs/SetBool) is the console's Record/Stop: false finishes the current bag
+(summary, metadata.yaml; the subscriptions stay), true starts a new bag folder. Whether it is recording
+is the `recording` value on /diagnostics.
 """
 from __future__ import annotations
 
@@ -12,6 +16,7 @@ from typing import Dict
 
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_srvs.srv import SetBool
 
 from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from kite_common.main import run_node
@@ -33,6 +38,7 @@ PARAMS = [
               0.05, 1.0),
     ParamSpec('discovery_period_s', 0.5, 'how often the graph is checked for new topics, s', 0.1, 10.0),
     ParamSpec('queue_depth', 1000, 'subscription queue depth per topic', 10, 100000),
+    ParamSpec('record_on_start', True, 'start recording at once (false: wait for /recorder/record true)'),
     ParamSpec('nice', -10, 'niceness of all recorder threads: a busy machine must not starve the recording '
               '(below 0 needs CAP_SYS_NICE; refused: normal scheduling, logged)', -20, 19),
 ]
@@ -91,27 +97,87 @@ class Recorder(Node):
         super().__init__('recorder')
         self.params = ParamTable(self, PARAMS)
         p = self.params
-        name = p['bag_name'] or time.strftime('kite_%Y%m%d-%H%M%S')
-        self.folder = os.path.abspath(os.path.join(p['output_dir'], name))
         self.wanted = topic_list(p['topics'])
         self.subs: Dict[str, object] = {}
+        self.topic_infos: Dict[str, tuple] = {}  # topic -> (TopicInfo, msgdef): a new bag gets them all
         self.skipped: Dict[str, str] = {}
         self.error = ''
         self.bag = None
+        self.recording = False
+        self.bags_made = 0
+        self.folder = ''
+        self.last_finished = ''
+        self.scheduling = _renice(p['nice'])
+        self.diagnostics = Diagnostics(self, self._report)
+        self.create_service(SetBool, '~/record', self._on_record)
+        if p['record_on_start']:
+            self._start_bag()
+        self.get_logger().info(f'{"recording" if self.recording else "not recording"} '
+                               f'{"all topics" if not self.wanted else ", ".join(self.wanted)}'
+                               f'{" into " + self.folder if self.recording else ""} ({self.scheduling})')
+        # subscribed even while not recording (or after a failure): /recorder/record true starts at once
+        self.create_timer(p['discovery_period_s'], self._discover)
+        self.create_timer(min(0.25, p['flush_period_s'] / 2), self._tick)
+        self._discover()
+
+    def _new_folder(self) -> str:
+        p = self.params
+        name = p['bag_name'] or time.strftime('kite_%Y%m%d-%H%M%S')
+        if self.bags_made:  # the second bag of this run: never into the first one's folder
+            name = f'{name}_{self.bags_made + 1}' if p['bag_name'] else name
+        folder = os.path.abspath(os.path.join(p['output_dir'], name))
+        k = 2
+        while os.path.exists(folder) and os.listdir(folder):
+            folder = os.path.abspath(os.path.join(p['output_dir'], f'{name}_{k}'))
+            k += 1
+        return folder
+
+    def _start_bag(self) -> bool:
+        p = self.params
+        self.folder = self._new_folder()
         try:
             self.bag = BagWriter(self.folder, p['max_bag_size_mb'], p['max_bag_duration_s'],
                                  flush_period_s=p['flush_period_s'])
         except BagError as exc:
             self.error = str(exc)
             self.get_logger().error(f'cannot record: {exc}')
-        self.scheduling = _renice(p['nice'])
-        self.diagnostics = Diagnostics(self, self._report)
-        if self.bag is not None:
-            self.get_logger().info(f'recording {"all topics" if not self.wanted else ", ".join(self.wanted)} '
-                                   f'into {self.folder} ({self.scheduling})')
-            self.create_timer(p['discovery_period_s'], self._discover)
-            self.create_timer(min(0.25, p['flush_period_s'] / 2), self._tick)
-            self._discover()
+            self.recording = False
+            return False
+        for info, msgdef in self.topic_infos.values():
+            self.bag.create_topic(info, msgdef)
+        self.bags_made += 1
+        self.recording, self.error = True, ''
+        return True
+
+    def _finish_bag(self):
+        """-> (ok, what happened)"""
+        bag, self.bag, self.recording = self.bag, None, False
+        if bag is None:
+            return True, 'not recording'
+        count = bag.message_count
+        try:
+            bag.close()
+        except (OSError, BagError) as exc:
+            self.error = f'finishing {self.folder} failed: {exc}'
+            self.get_logger().error(self.error)
+            return False, self.error
+        self.last_finished = self.folder
+        text = f'bag finished: {self.folder} ({count} messages)'
+        print(f'recorder: {text}', flush=True)
+        return True, text
+
+    def _on_record(self, request, response):
+        if request.data:
+            if self.recording:
+                response.success, response.message = True, f'already recording into {self.folder}'
+            else:
+                response.success = self._start_bag()
+                response.message = f'recording into {self.folder}' if response.success else self.error
+        else:
+            response.success, response.message = self._finish_bag()
+        self.get_logger().info(f'/recorder/record {request.data}: {response.message}')
+        self.diagnostics.publish_now()
+        return response
 
     def _discover(self) -> None:
         if not self.scheduling.endswith('normal scheduling'):
@@ -133,7 +199,10 @@ class Recorder(Node):
                 continue
             offered = [_offered(i) for i in publishers]
             sub_qos = adapted_subscription(offered)
-            self.bag.create_topic(TopicInfo(topic, types[0], 'cdr', qos_yaml(offered)), msgdef)
+            info = TopicInfo(topic, types[0], 'cdr', qos_yaml(offered))
+            self.topic_infos[topic] = (info, msgdef)
+            if self.bag is not None:
+                self.bag.create_topic(info, msgdef)
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self.params['queue_depth'],
                              reliability=_REL[sub_qos['reliability']], durability=_DUR[sub_qos['durability']])
             tap = _Tap(self, topic)
@@ -164,13 +233,17 @@ class Recorder(Node):
     def _fail(self, exc: Exception) -> None:
         self.error = f'writing {self.folder} failed: {exc}'
         self.get_logger().error(self.error)
-        self.bag = None
+        self.bag, self.recording = None, False
         self.diagnostics.publish_now()
 
     def _report(self):
         if self.bag is None:
-            return ERROR, self.error or 'not recording', {'bag': self.folder}
-        values = {'bag': self.folder, 'file': os.path.basename(self.bag.current.path),
+            values = {'recording': 'false', 'bag': self.folder, 'last_finished': self.last_finished,
+                      'topics': len(self.subs), 'scheduling': self.scheduling}
+            if self.error:
+                return ERROR, self.error, values
+            return OK, 'not recording (start with /recorder/record true)', values
+        values = {'recording': 'true', 'bag': self.folder, 'file': os.path.basename(self.bag.current.path),
                   'size_mb': f'{self.bag.size_bytes / 1e6:.3f}', 'messages': self.bag.message_count,
                   'files': len(self.bag.finished_files) + 1, 'topics': len(self.subs), 'scheduling': self.scheduling}
         if self.skipped:
@@ -179,14 +252,7 @@ class Recorder(Node):
         return OK, f'recording {len(self.subs)} topics into {os.path.basename(self.folder)}', values
 
     def before_exit(self) -> None:
-        if self.bag is not None:
-            try:
-                count = self.bag.message_count
-                self.bag.close()
-                print(f'recorder: bag finished: {self.folder} ({count} messages)', flush=True)
-            except (OSError, BagError) as exc:
-                self.get_logger().error(f'finishing {self.folder} failed: {exc}')
-            self.bag = None
+        self._finish_bag()
 
 
 def main(args=None) -> int:
