@@ -10,12 +10,15 @@ from __future__ import annotations
 import json
 import os
 import random
+import re
+import subprocess
 import sys
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, 'tests'))
 sys.path.insert(0, os.path.join(ROOT, 'tests', 'driver'))
+sys.path.insert(0, os.path.join(ROOT, 'tests', 'reliability'))
 os.environ['ROS_DOMAIN_ID'] = os.environ.get('KITE_BENCH_DOMAIN_ID', str(180 + os.getpid() % 40))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
@@ -36,6 +39,8 @@ OUT = os.path.join(ROOT, 'docs', 'benchmarks', 'driver.json')
 PERF_MD = os.path.join(ROOT, 'docs', 'perf', 'driver.md')
 LATENCY_S = 30.0
 REPS = 15
+LOAD_S = 180.0          # --auto-under-load: AUTO with LOAD_PROCS busy loops for this long
+LOAD_PROCS = 4
 
 
 def pct(values, q):
@@ -141,25 +146,28 @@ def bench_process():
             'driver_cpu_percent_of_one_core': round(100.0 * cpu / duration, 1),
             'encoder_event_coverage': round(len(events) / max(1, encoder_sent), 4)}
         # --- C: watchdog reaction after the commands stop
-        wd = []
+        wd, wd_rx = [], []
         for _ in range(REPS):
             t_last = None
             for _k in range(10):
-                t_last = cmd.send(6.0)
+                t_last, mono_last = cmd.send(6.0), time.monotonic()
                 time.sleep(0.02)
             if not wait(lambda: abs(w.last('/hw/servo').main_pulse_us - 1625.0) < 0.1, 3.0):
                 continue
             n0 = w.count('/hw/servo')
             if not wait(lambda n0=n0: any(m.main_pulse_us == 1500.0 for m in w.messages['/hw/servo'][n0:]), 3.0):
                 continue
-            first = next(m for m in w.messages['/hw/servo'][n0:] if m.main_pulse_us == 1500.0)
-            wd.append(stamp_to_s(first.header.stamp) - t_last)
+            k = next(i for i, m in enumerate(w.messages['/hw/servo']) if i >= n0 and m.main_pulse_us == 1500.0)
+            wd.append(stamp_to_s(w.messages['/hw/servo'][k].header.stamp) - t_last)
+            wd_rx.append(w.arrivals['/hw/servo'][k] - mono_last)
         results['watchdog_reaction'] = dict(summary_ms(wd), timeout_ms=100.0,
                                             note='last command publish -> first neutral HwServo stamp')
+        results['watchdog_received'] = dict(summary_ms(wd_rx), note='last command publish -> first neutral '
+                                            'HwServo arriving at a subscriber (where the sim would be)')
         # --- D: e-stop reaction
         client = w.node.create_client(EStop, '/winch_driver/estop')
         client.wait_for_service(timeout_sec=10.0)
-        es = []
+        es, es_driver = [], []
         for _ in range(REPS):
             for _k in range(10):
                 cmd.send(6.0)
@@ -170,16 +178,74 @@ def bench_process():
             t_call = time.time()
             fut = client.call_async(EStop.Request(rearm=False, origin='bench'))
             wait(fut.done, 5.0)
+            found = re.search(r'\(([0-9.]+) ms after the request', fut.result().message) if fut.done() else None
+            if found:
+                es_driver.append(float(found.group(1)) / 1e3)
             if wait(lambda n0=n0: any(m.main_pulse_us == 1500.0 for m in w.messages['/hw/servo'][n0:]), 3.0):
                 first = next(m for m in w.messages['/hw/servo'][n0:] if m.main_pulse_us == 1500.0)
                 es.append(stamp_to_s(first.header.stamp) - t_call)
             fut = client.call_async(EStop.Request(rearm=True, origin='bench'))
             wait(fut.done, 5.0)
         results['estop_reaction'] = dict(summary_ms(es), note='service call -> first neutral HwServo stamp')
+        results['estop_driver_side'] = dict(summary_ms(es_driver), note='request callback entered -> neutral '
+                                            'HwServo published (the driver measures it, says it in the answer)')
     finally:
         w.close()
         driver.stop()
     return results
+
+
+BUSY_LOOP = 'import time\nend = time.monotonic() + {s}\nwhile time.monotonic() < end:\n    pass\n'
+
+
+def bench_auto_under_load(duration_s=LOAD_S, n_load=LOAD_PROCS):
+    """The whole simulated graph (sim, driver, estimator, controller, bridge) in AUTO while n_load busy Python
+    loops compete for the 2 CPUs: every driver fault it raises, with its cause (none is expected)."""
+    from rel_graph import Graph
+
+    from kite_interfaces.msg import ControllerStatus as CS
+    g = Graph('/tmp', record=False).start('bench_driver_load')
+    loads, faults, rearms = [], [], 0
+    try:
+        g.wait_cycling(240.0)
+        load0 = os.getloadavg()[0]
+        loads = [subprocess.Popen([sys.executable, '-c', BUSY_LOOP.format(s=duration_s + 5)])
+                 for _ in range(n_load)]
+        log0 = len(g.procs['winch_driver'].output())
+        t0 = time.monotonic()
+        cycles0 = g.w.last('/controller/status').cycle_count
+        lo, hi = os.getloadavg()[0], os.getloadavg()[0]
+        while time.monotonic() - t0 < duration_s:
+            time.sleep(1.0)
+            la = os.getloadavg()[0]
+            lo, hi = min(lo, la), max(hi, la)
+            st = g.w.last('/controller/status')
+            if st.mode != CS.MODE_AUTO:        # an operator would re-arm: do so, so the run goes on
+                out = g.procs['winch_driver'].output()[log0:]
+                faults.append({'t_s': round(time.monotonic() - t0, 1), 'controller': st.last_transition_reason,
+                               'driver_log': re.findall(r'fault [A-Z_]+: [^\n]*', out)})
+                log0 += len(out)
+                g.w.wait_for(lambda: g.estop(rearm=True).success, 60.0)
+                g.set_mode(CS.MODE_STOP)
+                g.w.wait_for(lambda: g.set_mode(CS.MODE_AUTO).accepted, 60.0)
+                rearms += 1
+        out = g.procs['winch_driver'].output()
+        driver_faults = re.findall(r'fault ([A-Z_]+): ([^\n]*)', out)
+        cycles = g.w.last('/controller/status').cycle_count - cycles0
+    finally:
+        for p in loads:
+            p.kill()
+            p.wait()
+        g.stop()
+    by_kind = {}
+    for kind, _cause in driver_faults:
+        by_kind[kind] = by_kind.get(kind, 0) + 1
+    return {'duration_s': duration_s, 'busy_loops': n_load, 'loadavg_1min_before_load': round(load0, 2),
+            'loadavg_1min_range': [round(lo, 2), round(hi, 2)], 'pumping_cycles': cycles,
+            'driver_faults_by_kind': by_kind, 'driver_fault_causes': [f'{k}: {c}' for k, c in driver_faults][:20],
+            'controller_left_auto': faults, 'rearms': rearms,
+            'note': 'sim (SCHED_FIFO 10), driver (30), estimator and controller (20), bridge; busy loops are '
+                    'SCHED_OTHER python processes; every driver fault counted (COMMAND_STALE included)'}
 
 
 class NullBackend(Backend):
@@ -205,12 +271,12 @@ def bench_core(n=20000):
     t = [0.0]
     core = DriverCore(NullBackend(), clock=lambda: t[0])
     core.activate()
-    ratio0, batt = ratio_from_1122_current(5.0), sensor_v_from_1135_voltage(24.0)
+    batt = sensor_v_from_1135_voltage(24.0)
     frame, cmd, sensor = [], [], []
     for i in range(n):
         t[0] += 0.004
         a = time.perf_counter()
-        core.on_analog(ratio0, 0.5, batt)
+        core.on_analog(ratio_from_1122_current(5.0 + 0.1 * (i % 3)), 0.5, batt)   # a noisy sensor, not stuck
         core.on_encoder(i, 1, 4.0, t[0])
         b = time.perf_counter()
         core.command(6.0, 0.0, True, i)
@@ -234,6 +300,7 @@ def render(r):
     """docs/perf/driver.md from the figures of this run (so the page never quotes an unmeasured number)."""
     c, s, wd, es, core, m = (r['command_to_pulse'], r['sensor_publish'], r['watchdog_reaction'],
                              r['estop_reaction'], r['core_in_process'], r['machine'])
+    wdr, esd = r['watchdog_received'], r['estop_driver_side']
     p2f, p2r = c['publish_to_frame'], c['publish_to_received_pulse']
     per_call = ' / '.join(f"{core[k]['p50_us']} ({core[k]['p99_us']})" for k in ('sensor_event', 'command', 'frame'))
     rows = [
@@ -255,8 +322,12 @@ def render(r):
          f"{s['driver_cpu_percent_of_one_core']} % of one core", 'the 2-core machine it shares'),
         (f"watchdog: last command -> first neutral frame, p50 / p99 / max ({wd['n']} trials)", _ms(wd),
          "timeout 100 ms + one 20 ms frame; diff_drive_controller's default is 500 ms"),
+        (f"watchdog: last command -> first neutral frame received by a subscriber (the sim's side), p50 / p99 / "
+         f"max ({wdr['n']} trials)", _ms(wdr), 'acceptance: 100 ms + one 20 ms frame = 120 ms'),
         (f"e-stop: service call -> first neutral frame, p50 / p99 / max ({es['n']} trials)", _ms(es),
-         'one 20 ms frame (neutral is written inside the service call)'),
+         'one 20 ms frame (neutral is written inside the service call); includes the DDS service round trip'),
+        (f"e-stop, driver side: request callback entered -> neutral frame published, p50 / p99 / max "
+         f"({esd['n']} trials)", _ms(esd), 'one 20 ms frame'),
     ]
     table = '\n'.join(f'| {a} | {b} | {c_} |' for a, b, c_ in rows)
     return f"""# Winch driver performance
@@ -278,13 +349,51 @@ the bench stamps each command when it publishes it. The watchdog is a timer rese
 so it fires 101 ms after the last command was received instead of waiting for the next frame; the
 tail beyond that is scheduling delay of the driver process. tests/driver asserts the same bounds with
 a load allowance and prints the figure of each run.
+""" + render_load(r.get('auto_under_load'))
+
+
+def render_load(a):
+    if not a:
+        return '\nAUTO under load: not measured in this run (`bench_driver.py --auto-under-load`).\n'
+    kinds = ', '.join(f'{k} x{n}' for k, n in a['driver_faults_by_kind'].items()) or 'none'
+    before = ('none: each would be false (nothing injected); docs/reliability.md defect 1 counted 10 in 600 s '
+              'at load 11-16 before this round')
+    return f"""
+## AUTO under artificial CPU load (false trips)
+
+`bench_driver.py --auto-under-load`: the whole simulated graph (rel_graph.Graph: sim, driver, estimator,
+controller, bridge; no recorder) cycling in AUTO, then {a['busy_loops']} Python busy loops (SCHED_OTHER)
+for {a['duration_s']:g} s on the {os.cpu_count()}-CPU machine. 1-min load average {a['loadavg_1min_before_load']}
+before the loops, {a['loadavg_1min_range'][0]}-{a['loadavg_1min_range'][1]} during.
+
+| figure | measured | compare with |
+| --- | --- | --- |
+| driver faults raised (all kinds) | {sum(a['driver_faults_by_kind'].values())} ({kinds}) | {before} |
+| controller left AUTO / operator re-arms | {len(a['controller_left_auto'])} / {a['rearms']} | 0 |
+| pumping cycles completed during the load | {a['pumping_cycles']} | the graph kept working |
 """
 
 
 def main():
     t0 = time.monotonic()
+    if '--auto-under-load' in sys.argv:       # merged into the figures of the last full run
+        with open(OUT) as f:
+            results = json.load(f)
+        results['auto_under_load'] = bench_auto_under_load()
+        with open(OUT, 'w') as f:
+            json.dump(results, f, indent=2)
+        with open(PERF_MD, 'w') as f:
+            f.write(render(results))
+        print(json.dumps(results['auto_under_load'], indent=2))
+        return 0
     load_before = os.getloadavg()
+    previous = {}
+    if os.path.exists(OUT):
+        with open(OUT) as f:
+            previous = json.load(f)
     results = {'core_in_process': bench_core()}
+    if 'auto_under_load' in previous:
+        results['auto_under_load'] = previous['auto_under_load']
     results.update(bench_process())
     results['machine'] = {'cpus': os.cpu_count(), 'loadavg_1min_before': round(load_before[0], 2),
                           'loadavg_1min_after': round(os.getloadavg()[0], 2)}

@@ -41,6 +41,7 @@ class DriverCore:
         self.lock = threading.RLock()
         self.write_lock = threading.RLock()
         self.frames = 0
+        self.estop_written_at = float('nan')   # clock() when the last e-stop's neutral was written
 
     # ---- SensorSink (backend threads) ------------------------------------------------------
     def reading_time(self, reading_time_s: Optional[float]) -> float:
@@ -87,6 +88,7 @@ class DriverCore:
             news = self._neutral_if_new_faults()
             faults = self.safety.faults
         self.write_latest()                 # neutral now, on this thread, before answering
+        self.estop_written_at = self.clock()
         self._report(news, urgent=False)
         return True, message, faults
 

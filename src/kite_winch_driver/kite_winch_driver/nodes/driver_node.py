@@ -193,7 +193,7 @@ class WinchDriver(LifecycleNode):
                 self._estop_pending = None
         else:
             ok, message, faults = self.core.estop(origin)        # neutral written (published) inside
-            self.estop_neutral_ms = (time.monotonic() - t_request) * 1000.0
+            self.estop_neutral_ms = (self.core.estop_written_at - t_request) * 1000.0
             message += f' ({self.estop_neutral_ms:.2f} ms after the request reached the driver)'
         line = f"{'rearm' if request.rearm else 'e-stop'} from {origin}: {message}"
         if ok and request.rearm:
