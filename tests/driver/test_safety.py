@@ -76,6 +76,8 @@ def test_watchdog_neutral_within_one_frame_and_latched_until_arm():
         outs.append((r.t, r.run(FRAME)))
     first = next(t for t, o in outs if neutral(o))
     assert first - t_last <= 0.1 + FRAME + 1e-9
+    # one step from the full pulse to neutral: no slew over several frames on the way down
+    assert all(o.main_pulse_us == pytest.approx(1625.0) for t, o in outs if t < first)
     assert outs[-1][1].faults & S.COMMAND_STALE and outs[-1][1].faults & S.NOT_ARMED
     assert 'watchdog' in outs[-1][1].cause
     # commands back without arm: still latched
@@ -419,3 +421,21 @@ def test_late_delivered_readings_are_judged_by_their_reading_times():
         r.s.on_encoder(tk, 1000 + k, tk)
         r.s.on_analog(tk, ratio_from_1122_current(-20.0 + 0.1 * (k % 3)), 0.5, sensor_v_from_1135_voltage(24.0))
     assert not r.s.faults & (S.ENCODER_STALE | S.DEVICE_DETACHED), r.s.cause
+
+
+def test_reading_times_from_the_device_are_used_only_when_plausible():
+    from kite_winch_driver.backends.base import Backend
+    from kite_winch_driver.core import MAX_READING_AGE_S, DriverCore
+
+    class Null(Backend):
+        def configure(self, settings, sink, node=None): ...
+        def activate(self): ...
+        def write(self, main_pulse_us, storage_pulse_us): ...
+        def go_safe(self): ...
+        def close(self): ...
+    now = [100.0]
+    core = DriverCore(Null(), clock=lambda: now[0])
+    assert core.reading_time(None) == 100.0
+    assert core.reading_time(99.7) == 99.7                        # read 0.3 s ago, delivered now
+    assert core.reading_time(100.5) == 100.0                      # not from the future
+    assert core.reading_time(100.0 - MAX_READING_AGE_S - 1.0) == 100.0   # a wrong clock: arrival time
