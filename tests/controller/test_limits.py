@@ -8,6 +8,7 @@ from kite_control.control.settings import ControllerSettings
 S = ControllerSettings().with_values({'cable_min_m': 200.0, 'cable_max_m': 300.0, 'cable_hard_min_m': 100.0,
                                      'cable_hard_max_m': 450.0, 'launch_max_cable_m': 150.0})
 R, KE = S.motor_resistance_ohm, S.motor_k_e_vs_per_rad
+PEAK = S.main_current_peak_a - S.main_current_margin_a       # 29 - 3 = 26 A: the set-point under the trip
 
 
 def x(length=250.0, omega=0.0, current=0.0, tension=50.0, battery=24.0, flying=True, launch=False):
@@ -21,12 +22,14 @@ def test_within_limits_passes_unchanged():
 
 def test_peak_current_clips_voltage_window():
     lim = L.Limits(S)
-    # at rest, -24 V would drive -135 A; the peak limit 29 A allows V >= -29*0.177
+    # at rest, -24 V would drive -135 A; the peak set-point 26 A (3 A under the driver's 29 A) allows
+    # V >= -26*0.177
+    assert PEAK == pytest.approx(26.0)
     v, _, flags = lim.apply(-24.0, 0.0, x(omega=0.0))
-    assert v == pytest.approx(-29.0 * R)
+    assert v == pytest.approx(-26.0 * R)
     assert flags == L.LIMIT_CURRENT_PEAK
     v, _, flags = lim.apply(0.0, 0.0, x(omega=400.0))       # braking: 0 V at 400 rad/s = -111 A
-    assert (v - KE * 400.0) / R == pytest.approx(-29.0)
+    assert (v - KE * 400.0) / R == pytest.approx(-PEAK)
     assert flags & L.LIMIT_CURRENT_PEAK
 
 
@@ -60,7 +63,7 @@ def test_cable_hard_max_brakes_payout():
     lim = L.Limits(S)
     v, _, flags = lim.apply(16.0, 0.0, x(length=450.0, omega=400.0))
     assert flags & L.LIMIT_CABLE_MAX
-    assert (v - KE * 400.0) / R == pytest.approx(-29.0)     # strongest braking allowed
+    assert (v - KE * 400.0) / R == pytest.approx(-PEAK)     # strongest braking allowed
 
 
 def test_cable_hard_min_stops_reel_in_torque():
@@ -85,3 +88,42 @@ def test_tension_margin_keeps_a_minimum_pull_when_flying():
     # not flying (STOP, LAUNCH): no floor
     v, _, flags = lim.apply(KE * 300.0, 0.0, x(omega=300.0, tension=0.0, flying=False))
     assert v == pytest.approx(KE * 300.0) and flags == 0
+
+
+def test_margin_is_a_setting_and_zero_margin_reaches_the_driver_peak():
+    lim = L.Limits(S.with_values({'main_current_margin_a': 0.0}))
+    v, _, _ = lim.apply(-24.0, 0.0, x(omega=0.0))
+    assert v / R == pytest.approx(-29.0)
+    lim = L.Limits(S.with_values({'main_current_margin_a': 8.0}))
+    v, _, _ = lim.apply(-24.0, 0.0, x(omega=0.0))
+    assert v / R == pytest.approx(-21.0)
+
+
+def test_current_window_uses_the_speed_predicted_from_the_acceleration():
+    """The estimate lags an accelerating drum: the window is centred on the back emf lead_s ahead."""
+    lead = S.limit_speed_lead_s
+    lim = L.Limits(S)
+    omega, accel = 150.0, 300.0              # pay-out, speeding up (glider pulling hard)
+    inp = L.LimitInput(250.0, omega, -20.0, 120.0, 24.0, True, False, accel)
+    v, _, flags = lim.apply(0.0, 0.0, inp)   # 0 V: strong braking
+    emf_ahead = KE * (omega + accel * lead)
+    assert (v - emf_ahead) / R == pytest.approx(-PEAK)
+    assert flags & L.LIMIT_CURRENT_PEAK
+    # against the present speed the same command drives more than the set-point, but still under 29 A
+    assert (v - KE * omega) / R > -PEAK
+    # without an acceleration the window is the plain one
+    v0, _, _ = lim.apply(0.0, 0.0, L.LimitInput(250.0, omega, -20.0, 120.0, 24.0, True, False))
+    assert (v0 - KE * omega) / R == pytest.approx(-PEAK)
+
+
+@pytest.mark.parametrize('mode_launch', [True, False])
+def test_peak_window_holds_in_launch_and_stop(mode_launch):
+    """LAUNCH (-24 V at rest) and STOP (ramping from a reel-out voltage to 0 V on a fast drum) both clip."""
+    lim = L.Limits(S)
+    if mode_launch:
+        v, _, flags = lim.apply(-24.0, -24.0, x(omega=0.0, flying=False, launch=True))
+        assert v / R == pytest.approx(-PEAK)
+    else:
+        v, _, flags = lim.apply(0.0, 0.0, x(omega=450.0, flying=False))
+        assert (v - KE * 450.0) / R == pytest.approx(-PEAK)
+    assert flags & L.LIMIT_CURRENT_PEAK

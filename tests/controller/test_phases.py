@@ -76,7 +76,8 @@ def test_launch_profile_runs_on_mode_clock():
     assert pm.time_in_mode_s == pytest.approx(0.7)
     assert d.storage_voltage_v == pytest.approx(-18.0)        # Figure 10.3 at t = 0.7 s
     # main -11.2 V demanded; the peak-current window at rest clips it (LIMIT_CURRENT_PEAK)
-    assert d.main_voltage_v == pytest.approx(-29.0 * S.motor_resistance_ohm)
+    assert d.main_voltage_v == pytest.approx(-(S.main_current_peak_a - S.main_current_margin_a)
+                                             * S.motor_resistance_ohm)
     assert pm.limit_flags & L.LIMIT_CURRENT_PEAK
     d = pm.update(100.1 + 5, state(t=105.1, length=140.0, speed=-5.0), glider(t=105.1, alt=20.0))
     assert d.main_voltage_v == pytest.approx(-24.0) and d.pitch_setpoint_rad == S.pitch_launch_rad
@@ -226,7 +227,8 @@ def test_adaptive_reel_in_brakes_first_then_holds_speed_and_trims_pitch():
     w = S.winch_ratio_per_m * 3.0
     t += 0.02
     d = pm.update(t, state(t=t, length=301.0, speed=3.0), glider(t=t))
-    assert d.main_voltage_v == pytest.approx(0.0491 * w - 0.177 * S.main_current_peak_a)   # braking at the peak
+    # braking at the peak set-point (the limits keep main_current_margin_a under the driver's trip)
+    assert d.main_voltage_v == pytest.approx(0.0491 * w - 0.177 * (S.main_current_peak_a - S.main_current_margin_a))
     # reeling in slower than the target: the speed loop raises the current; high tension lowers the pitch
     pitches, currents = [], []
     for _ in range(100):

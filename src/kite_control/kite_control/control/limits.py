@@ -7,7 +7,11 @@ Each rule clips the main drive voltage through the steady motor equation i = (V 
 - while flying, never less pull than the tension margin: the current stays at or below
   -margin/(k*K_t) (eq 3.24 at steady speed), so slack is taken up and unloaded cable is not paid
   out (a rule that instead stopped the drum in slack left the tether slack for minutes: measured);
-- peak current, and the continuous rating as an rms (I^2 t) filter of the measured current;
+- peak current: a set-point main_current_margin_a below main_current_peak_a (the driver trips at its own
+  29 A after a few readings, so the controller must never be the one to cross it), the back emf taken
+  at the motor speed predicted limit_speed_lead_s ahead from the estimated acceleration (the
+  estimate lags the drum: measured 0.17 m/s at 1.3 m/s^2, i.e. ~1 A of error per 0.1 s of lag);
+- the continuous rating as an rms (I^2 t) filter of the measured current;
 - voltage: never beyond the drive limit nor the battery voltage.
 """
 from __future__ import annotations
@@ -37,6 +41,7 @@ class LimitInput:
     battery_voltage_v: float
     flying: bool              # a cycling mode (DEPLOY, RETRIEVE, AUTO, ADAPTIVE): tension rule applies
     launch: bool              # storage overdrive allowed
+    motor_accel_radps2: float = 0.0   # estimated motor acceleration: predicts the back emf ahead
 
 
 class Limits:
@@ -53,9 +58,10 @@ class Limits:
 
     def current_limit_a(self) -> Tuple[float, int]:
         s = self.settings
-        if self.rms_current_a >= s.main_current_cont_a:
+        peak = max(0.0, s.main_current_peak_a - s.main_current_margin_a)   # the set-point under the trip
+        if self.rms_current_a >= s.main_current_cont_a and s.main_current_cont_a < peak:
             return s.main_current_cont_a, LIMIT_CURRENT_CONT
-        return s.main_current_peak_a, LIMIT_CURRENT_PEAK
+        return peak, LIMIT_CURRENT_PEAK
 
     def observe(self, main_current_a: float, dt_s: float) -> None:
         """First-order rms filter: the motor's thermal state (continuous rating as I^2 t)."""
@@ -65,7 +71,8 @@ class Limits:
     def apply(self, main_v: float, storage_v: float, x: LimitInput) -> Tuple[float, float, int]:
         s = self.settings
         flags = 0
-        emf = s.motor_k_e_vs_per_rad * x.motor_speed_radps        # eq 3.25: back emf
+        # eq 3.25: back emf, at the speed the drum will have when this command acts (the estimate lags)
+        emf = s.motor_k_e_vs_per_rad * (x.motor_speed_radps + x.motor_accel_radps2 * s.limit_speed_lead_s)
         i_lim, i_flag = self.current_limit_a()
         if x.flying:          # first: the cable-length rules below override it
             if x.tension_n < s.tension_margin_n:

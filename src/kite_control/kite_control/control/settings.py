@@ -45,8 +45,8 @@ class ControllerSettings:
     # hard limits, every mode
     cable_hard_min_m: float = _f(10.0, 'hard minimum cable length: no reel-in below, m', 0.0, 2000.0)
     cable_hard_max_m: float = _f(450.0, 'hard maximum cable length: no pay-out above, m', 1.0, 2000.0)
-    main_current_peak_a: float = _f(29.0, 'main drive peak current limit, A (Table 6.3); the driver trips at its '
-                                    'own 29 A: lower this for a margin', 1.0, 60.0)
+    main_current_peak_a: float = _f(29.0, 'main drive peak current, A (Table 6.3), where the driver trips; the '
+                                    'limits stay main_current_margin_a below it', 1.0, 60.0)
     main_current_cont_a: float = _f(12.5, 'main drive continuous (rms, I^2 t) current limit, A', 1.0, 60.0)
     thermal_time_constant_s: float = _f(600.0, 'time constant of the I^2 t (rms) current filter, s', 1.0, 7200.0)
     tension_margin_n: float = _f(5.0, 'tension margin above zero: below it the winch stops pulling, N',
@@ -100,6 +100,18 @@ class ControllerSettings:
     adaptive_min_altitude_m: float = _f(25.0, 'ADAPTIVE: below this height the reel-in pitch is raised, m',
                                         0.0, 500.0)
     adaptive_wind_default_mps: float = _f(22.0, 'ADAPTIVE wind assumed until estimated, m/s', 0.0, 60.0)
+    # safety (limits.py, supervision.py): appended here, owned with the safe-reactions table of docs/controller.md
+    main_current_margin_a: float = _f(3.0, 'the hard limits keep the predicted main current this far below '
+                                      'main_current_peak_a (the driver trips there), A', 0.0, 20.0)
+    limit_speed_lead_s: float = _f(0.15, 'the current limits predict the motor speed this far ahead from the '
+                                   'estimated acceleration (estimate lag + one control period), s', 0.0, 1.0)
+    cable_break_time_s: float = _f(10.0, 'estimated tension below tension_margin_n this long while flying: cable '
+                                   'break, FAULT (longer than any normal slack at a phase turn), s', 0.5, 120.0)
+    stall_airspeed_mps: float = _f(12.0, 'glider airspeed (telemetry) below this is a stall, m/s', 0.0, 40.0)
+    stall_debounce_s: float = _f(1.0, 'airspeed below stall_airspeed_mps this long: stall, reel in, s', 0.0, 30.0)
+    stall_fault_s: float = _f(8.0, 'a stall lasting this long: FAULT holding the retrieve current, s', 0.0, 120.0)
+    stall_recover_margin_mps: float = _f(2.0, 'a stall ends with the airspeed this far above stall_airspeed_mps, m/s',
+                                         0.0, 20.0)
 
     @property
     def winch_ratio_per_m(self) -> float:

@@ -62,8 +62,11 @@ SPECS = [
               'CAP_SYS_NICE, else `nice` is tried', 0, 99, read_only=True),
     ParamSpec('nice', -10, 'niceness of the stepping thread when it is not real-time (below 0 needs CAP_SYS_NICE)',
               -20, 19, read_only=True),
-    ParamSpec('start_airborne', False, 'start with the glider already flying on the tether (kite up --mode)'),
+    ParamSpec('start_airborne', False, 'start with the glider already flying on the tether (kite up --mode); the '
+              'winch is held locked until the first engaged, non-neutral main pulse (so the glider does not pull '
+              'cable against the neutral, braking drive before the controller arms)'),
 ]
+NEUTRAL_TOLERANCE_US = 0.5   # a main pulse further than this from 1500 us is a drive command
 
 # SimFault.srv FAULT_* bit -> kite_sim.plant.Plant.inject_fault name
 FAULT_NAMES = {
@@ -100,6 +103,7 @@ class SimNode(Node):
         self._faults = 0            # what we injected, for a plant truth without active_faults
         self._servo: Optional[HwServo] = None
         self._servo_rx_s = -math.inf
+        self._winch_held = False    # airborne start: winch locked until the controller drives it
         self._counts = {'encoder': 0, 'analog': 0, 'truth': 0, 'servo': 0, 'servo_refused': 0, 'resets': 0}
         self._start_s = time.monotonic()
         self._sim_t0 = 0.0
@@ -160,6 +164,13 @@ class SimNode(Node):
             self.get_logger().error(f'cannot load {self.load_error}')
             return self.load_error
         self.plant, self.load_error, self._faults = plant, '', 0
+        # airborne start: before the controller's first command the driver holds neutral (0 V), and the
+        # glider's start-up pull would drive the regenerative Sabertooth past the driver's peak current
+        self._winch_held = bool(self.p['start_airborne'] or plant.scenario.raw['sim']['start'] == 'airborne')
+        plant.lock_winch(self._winch_held)
+        if self._winch_held:
+            self.get_logger().info('airborne start: winch held locked until the first engaged, non-neutral '
+                                   'main pulse')
         self._sim_t0 = plant.t - (time.monotonic() - self._start_s)
         self.emulator.set_plant(plant)
         return ''
@@ -216,6 +227,11 @@ class SimNode(Node):
     def _apply_pulses(self, now: float) -> None:
         s = self._servo
         if s is not None and s.engaged and now - self._servo_rx_s <= self.p['pulse_timeout_s']:
+            if self._winch_held and abs(s.main_pulse_us - 1500.0) > NEUTRAL_TOLERANCE_US:
+                self._winch_held = False
+                self.plant.lock_winch(False)
+                self.get_logger().info(f'winch unlocked at t = {self.plant.t:.2f} s: first drive pulse '
+                                       f'{s.main_pulse_us:.1f} us')
             self.plant.set_pulses(s.main_pulse_us, s.storage_pulse_us)
         else:
             self.plant.set_pulses(None, None)  # the Sabertooth's R/C timeout stops the motors
@@ -325,7 +341,7 @@ class SimNode(Node):
         values.update({'encoder_events_published': self._counts['encoder'],
                        'analog_published': self._counts['analog'], 'truth_published': self._counts['truth'],
                        'servo_received': self._counts['servo'], 'servo_refused': self._counts['servo_refused'],
-                       'resets': self._counts['resets']})
+                       'resets': self._counts['resets'], 'winch_held': self._winch_held})
         c = self.emulator.counters
         values.update({'scenario': self.p['scenario'], 'mavlink_sent': sum(c.sent.values()),
                        'mavlink_received': sum(c.received.values()), 'mavlink_bad_data': c.bad_data,
