@@ -59,6 +59,10 @@ def run_identify(args) -> int:
     except (BagError, ValueError) as exc:
         print(f'kite identify: {exc}', file=sys.stderr)
         return 2
+    except ArithmeticError as exc:  # degenerate data (e.g. the motor never turned): say so, no traceback
+        print(f'kite identify: {args.bag}: the fits failed ({type(exc).__name__}: {exc}); did the motor turn? '
+              'check the driver was armed (fault_flags on /winch/sensors)', file=sys.stderr)
+        return 2
     for p in bag.problems:
         print(f'kite identify: warning: {p}', file=sys.stderr)
     if args.json:
@@ -90,6 +94,16 @@ def _run_sequence(args) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
         return 1
+    # commands sent before the driver's subscription has matched are lost, and with them the arming
+    deadline = time.monotonic() + 20.0
+    while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    if pub.get_subscription_count() == 0:
+        print('kite identify: nobody subscribes to /winch/command (is the winch driver running?)', file=sys.stderr)
+        node.destroy_node()
+        rclpy.try_shutdown()
+        return 1
+    arm_commands = int(args.rate_hz)  # the first second of commands arms (one lost command must not matter)
     period, seq, t0 = 1.0 / args.rate_hz, 0, time.monotonic()
     end = test_sequence.duration_s()
     try:
@@ -97,7 +111,8 @@ def _run_sequence(args) -> int:
             t = time.monotonic() - t0
             volts = test_sequence.voltage_at(t)
             storage = test_sequence.storage_voltage_at(t) if args.loaded else 0.0
-            msg = WinchCommand(main_voltage_v=volts, storage_voltage_v=storage, sequence=seq, arm=(seq < 5))
+            msg = WinchCommand(main_voltage_v=volts, storage_voltage_v=storage, sequence=seq,
+                               arm=(seq < arm_commands))
             msg.header.stamp = node.get_clock().now().to_msg()
             pub.publish(msg)
             seq += 1
