@@ -25,6 +25,7 @@ pytestmark = pytest.mark.integration
 # acceptance: neutral at the sim within the 100 ms watchdog + one 20 ms frame; JITTER_S is the load allowance
 # (DDS delivery and scheduling on this shared 2-core machine; docs/perf/driver.md has the figures under lock)
 FRAME_S, WATCHDOG_S, JITTER_S = 0.02, 0.1, 0.08
+SERVICE_ALLOWANCE_S = 0.5   # e-stop at the sim: one frame + the DDS service delivery (13-151 ms per call at load 11)
 SIM_PARAMS = ('-p', f'mavlink_url:=udpout:127.0.0.1:{15000 + os.getpid() % 1000}')
 
 
@@ -94,8 +95,12 @@ def test_estop_sim_receives_neutral(rig):
     w, start = rig
     procs, cmd = start()
     assert w.wait_for_message('/sim/truth', 30.0, lambda m: m.main_pulse_us > 1600.0), procs[1].output()
+    client = w.node.create_client(EStop, '/winch_driver/estop')     # discovered before the clock starts
+    assert client.wait_for_service(timeout_sec=10.0)
     t_call = time.time()
-    resp = w.call(EStop, '/winch_driver/estop', EStop.Request(rearm=False, origin='test'), 10.0)
+    future = client.call_async(EStop.Request(rearm=False, origin='test'))
+    assert w.wait_for(future.done, 10.0)
+    resp = future.result()
     assert resp.success
     truth = truth_pulse(w, 1500.0, 5.0, after=t_call)
     assert truth is not None
@@ -106,7 +111,7 @@ def test_estop_sim_receives_neutral(rig):
     print(f'e-stop: driver {driver_ms:.2f} ms (request -> neutral published); call -> received by the sim '
           f'<= {received * 1000:.1f} ms (includes the service delivery)')
     assert driver_ms <= FRAME_S * 1000
-    assert received <= 1.0            # service delivery under load: the driver-side figure is the one bounded
+    assert received <= FRAME_S + SERVICE_ALLOWANCE_S
 
 
 INJECTED = [
