@@ -6,7 +6,9 @@ the controller's own sensor-to-command latency (p50, p99: command time minus the
 /winch/state it used, so it includes the wait for the next control tick) and its achieved rate,
 read from its /diagnostics.
 
-Writes docs/benchmarks/controller.json. Run from the repo root with env.sh sourced:
+Writes docs/benchmarks/controller.json and docs/img/controller-table64-reelout.png (our AUTO reel-out
+speed and tension per Table 6.4 row against the reel-out speed the thesis's efficiency implies).
+Run from the repo root with env.sh sourced:
     python benchmarks/bench_controller.py [--duration S] [--jobs N] [--estimators lag,kalman]
     python benchmarks/bench_controller.py --latency-only      (merges the latency figures in)
 Each sweep run is a headless kite_control.batch.run (deterministic for the scenario's seeds).
@@ -26,6 +28,8 @@ THESIS_ROWS = [  # scenario, Table 6.4: mech W, elec W, efficiency
     ('thesis-6.2', 111, 70, 0.63), ('thesis-6.4c', 130, 80, 0.62),
     ('thesis-6.5b', 70, 37, 0.53), ('thesis-6.5e', 184, 121, 0.65)]
 WINDS = (20, 22, 25, 28)
+TABLE_MIN_S = 600.0
+FIGURE = 'docs/img/controller-table64-reelout.png'
 KEYS = ('cycles', 'mean_mech_power_w', 'mean_elec_power_w', 'efficiency', 'cycle_duration_s', 'min_tension_n',
         'crashed', 'stalled', 'slack', 'slack_time_s', 'aero_out_of_range_s', 'max_alpha_deg', 'cable_min_m',
         'cable_max_m', 'realtime_factor', 'final_mode', 'speed_rms_error_mps', 'tension_rms_error_n',
@@ -41,6 +45,61 @@ def _one(job):
     out['sim_step_s'] = load_scenario(scenario, list(overrides)).raw['sim']['step_s']
     out.update(scenario=scenario, overrides=list(overrides), wall_s=time.perf_counter() - t0)
     return out
+
+
+def _reel_out_points(job):
+    """A Table 6.4 row with its trace: the summary, plus (speed, tension) of the truth every 0.5 s while
+    AUTO reels out, after the warm-up cycle (what the figure plots)."""
+    scenario, duration, overrides = job
+    t0 = time.perf_counter()
+    r = run(scenario, duration, overrides, keep_trace=True)
+    out = {k: r.summary.get(k) for k in KEYS}
+    tr = r.trace
+    start = r.cycles[0].start_time_s + r.cycles[0].duration_s if r.cycles else float('inf')
+    pts, last = [], -1e9
+    for t, ph, v, tension in zip(tr['t'], tr['phase'], tr['speed'], tr['tension'], strict=True):
+        if ph == 1 and t >= start and t - last >= 0.5:
+            pts.append((round(v, 3), round(tension, 1)))
+            last = t
+    out.update(scenario=scenario, overrides=list(overrides), wall_s=time.perf_counter() - t0, reel_out_points=pts)
+    return out
+
+
+def implied_reel_out(scenario: str, efficiency: float) -> dict:
+    """What Table 6.4's efficiency implies for the reel-out, if all the loss were the armature's in
+    reel-out (reel-in neglected, so a lower bound on the speed): eta = 1 - R i / (K_e omega) (eq 3.25 at
+    steady speed), omega = k v, T = k K_t i (eq 3.24)."""
+    from kite_control.batch import controller_settings
+    from kite_sim.scenario import load_scenario
+    s = controller_settings(load_scenario(scenario))
+    k, i = s.winch_ratio_per_m, s.deploy_current_a
+    return {'tension_n': k * s.motor_k_t_nm_per_a * i,
+            'speed_mps': s.motor_resistance_ohm * i / ((1.0 - efficiency) * s.motor_k_e_vs_per_rad * k)}
+
+
+def table64_figure(rows: list, path: str) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(8, 5))
+    for r, colour in zip(rows, ('C0', 'C1', 'C2', 'C3'), strict=False):
+        pts = r.get('reel_out_points') or []
+        if pts:
+            ax.scatter([p[0] for p in pts], [p[1] for p in pts], s=6, color=colour, alpha=0.4,
+                       label=f"{r['scenario']}: ours, AUTO reel-out ({r['mean_elec_power_w']:.0f} W elec.)")
+        imp = r['thesis_implied_reel_out']
+        ax.scatter([imp['speed_mps']], [imp['tension_n']], s=120, marker='X', color=colour, edgecolor='k',
+                   label=f"{r['scenario']}: thesis-implied ({r['thesis_elec_w']} W elec., "
+                         f"{r['thesis_efficiency']:.0%})")
+    ax.set_xlabel('cable speed during reel-out, m/s (+ pay-out)')
+    ax.set_ylabel('tether tension, N')
+    ax.set_title('Table 6.4: our glider\'s reel-out against the speed the thesis\'s efficiency implies')
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc='best')
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def latency(rate_hz: float, seconds: float = 20.0) -> dict:
@@ -98,21 +157,27 @@ def main() -> int:
         print(json.dumps(doc['latency'], indent=1))
         return 0
     ests = [e for e in a.estimators.split(',') if e]
-    jobs = [(sc, a.duration, []) for sc, *_ in THESIS_ROWS]
+    # the Table 6.4 rows over at least 600 s: thesis-6.2's reel-out alone takes ~140 s
+    table_s = max(a.duration, TABLE_MIN_S)
+    row_jobs = [(sc, table_s, []) for sc, *_ in THESIS_ROWS]
+    jobs = []
     for est in ests:
         for w in WINDS:
             for mode in ('auto', 'adaptive'):
                 jobs.append(('thesis-6.4c', a.duration, [f'wind.speed_mps={w}', f'controller.mode={mode}',
                                                          f'estimator={est}']))
     t0 = time.perf_counter()
+    load_before = os.getloadavg()
     with ProcessPoolExecutor(a.jobs) as ex:
-        results = list(ex.map(_one, jobs))
+        rows = list(ex.map(_reel_out_points, row_jobs))
+        rest = list(ex.map(_one, jobs))
     thesis = []
-    for (_sc, mech, elec, eff), r in zip(THESIS_ROWS, results[:len(THESIS_ROWS)], strict=True):
+    for (sc, mech, elec, eff), r in zip(THESIS_ROWS, rows, strict=True):
         thesis.append(dict(r, thesis_mech_w=mech, thesis_elec_w=elec, thesis_efficiency=eff,
-                           elec_ratio_to_thesis=(r['mean_elec_power_w'] / elec) if elec else None))
+                           elec_ratio_to_thesis=(r['mean_elec_power_w'] / elec) if elec else None,
+                           thesis_implied_reel_out=implied_reel_out(sc, eff)))
+    table64_figure(thesis, FIGURE)
     sweep = []
-    rest = results[len(THESIS_ROWS):]
     i = 0
     for est in ests:
         for w in WINDS:
@@ -123,10 +188,17 @@ def main() -> int:
                           'elec_ratio_adaptive_to_auto': (pd / pa) if pa and pa > 0 else None})
     doc = {'what': 'kite sim runs of the controller: Table 6.4 rows (AUTO) and ADAPTIVE vs AUTO, gear 2',
            'duration_s': a.duration, 'machine': f'{platform.machine()} {os.cpu_count()} cpu',
-           'wall_s': time.perf_counter() - t0, 'table_6_4': thesis, 'adaptive_vs_auto': sweep}
+           'table_duration_s': table_s, 'load_average_before': load_before, 'load_average_after': os.getloadavg(),
+           'wall_s': time.perf_counter() - t0, 'table_6_4': thesis, 'table_6_4_figure': FIGURE,
+           'adaptive_vs_auto': sweep}
     if not a.no_latency:
         doc['latency'] = [latency(r) for r in (50.0, 100.0)]
         doc['latency_load_average'] = os.getloadavg()
+    elif os.path.exists(a.out):       # keep the last latency figures, with their own load average
+        old = json.load(open(a.out, encoding='utf-8'))
+        for key in ('latency', 'latency_load_average'):
+            if key in old:
+                doc[key] = old[key]
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
     with open(a.out, 'w', encoding='utf-8') as f:
         json.dump(doc, f, indent=1, default=str)

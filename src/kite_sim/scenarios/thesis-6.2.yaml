@@ -3,7 +3,7 @@
 # As in the thesis's Chapter 6 model the storage drum and the cable's drag are left out (eq 3.29);
 # the cable-length limits are not given there and are our choice.
 description: thesis Table 6.4 - 22 m/s, gear 3.43, retrieve 5 A, deploy 20 A, retrieve pitch 1 deg
-duration_s: 300
+duration_s: 600      # the 140 s reel-outs: 600 s for >= 3 cycles
 sim:
   step_s: 0.04
   start: airborne
@@ -25,6 +25,10 @@ controller:
   deploy_current_a: 20
   retrieve_current_a: 5
   storage_current_a: 0
+  # the thesis's Chapter 6 runs held 20-25 A through minutes-long reel-outs, so its model did not
+  # enforce the 12.5 A continuous rating (Table 6.3); our rms limit would cut AUTO to 12.5 A after
+  # ~7 min (measured in a 600 s run): off here, as there (the peak limit stays)
+  main_current_cont_a: 29
   deploy_pitch_deg: 20
   retrieve_pitch_deg: 1
   min_cable_m: 80

@@ -25,6 +25,10 @@ controller:
   deploy_current_a: 25
   retrieve_current_a: 5
   storage_current_a: 0
+  # the thesis's Chapter 6 runs held 20-25 A through minutes-long reel-outs, so its model did not
+  # enforce the 12.5 A continuous rating (Table 6.3); our rms limit would cut AUTO to 12.5 A after
+  # ~7 min (measured in a 600 s run): off here, as there (the peak limit stays)
+  main_current_cont_a: 29
   deploy_pitch_deg: 20
   retrieve_pitch_deg: -5
   min_cable_m: 80
