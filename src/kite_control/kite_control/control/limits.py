@@ -30,6 +30,9 @@ LIMIT_VOLTAGE = 32
 LIMIT_STALE_ESTIMATE = 64
 LIMIT_LINK_LOST = 128
 LIMIT_DRIVER_FAULT = 256
+# beyond ControllerStatus.msg's constants (limit_flags is uint32): the detections of supervision.py
+LIMIT_CABLE_BREAK = 512
+LIMIT_STALL = 1024
 
 
 @dataclass

@@ -19,10 +19,11 @@ from kite_control.control.cycles import CycleAccounting
 from kite_control.control.deploy_law import StorageCurrentLoop, deploy_voltage
 from kite_control.control.glider import GliderInfo
 from kite_control.control.launch_profile import launch_done, launch_voltages
-from kite_control.control.relay import PHASE_NONE, PHASE_REEL_OUT, LengthRelay, pitch_schedule
+from kite_control.control.relay import PHASE_NONE, PHASE_REEL_IN, PHASE_REEL_OUT, LengthRelay, pitch_schedule
 from kite_control.control.retrieve_law import RetrieveCurrentLoop
 from kite_control.control.settings import ControllerSettings
 from kite_control.control.stop_ramp import stop_voltages
+from kite_control.control.supervision import Supervision
 from kite_control.estimation.base import StateEstimate
 
 # ControllerStatus MODE_* (kite_interfaces/msg/ControllerStatus.msg)
@@ -68,6 +69,7 @@ class PhaseMachine:
         self._ctx = Context(0.0, None, None, 0)
         self._old = (0.0, 0.0)            # voltages at the entry of STOP/FAULT (Figure 10.11 Vold)
         self._fault_hold = False          # FAULT holding the retrieve current (link lost) vs ramping
+        self._fault_bits = 0              # LIMIT_* bits of a detection (supervision.py) that caused the FAULT
         self._after_launch: Optional[int] = None
         self._arm_t: Optional[float] = None
         self._last_t: Optional[float] = None
@@ -92,6 +94,8 @@ class PhaseMachine:
         if wind is not None:             # what ADAPTIVE learned survives a set-point change
             self.adaptive.wind, self.adaptive.pitch_in_rad = wind.wind, wind.pitch_in_rad
         self.accounting = getattr(self, 'accounting', None) or CycleAccounting()
+        self.supervision = getattr(self, 'supervision', None) or Supervision(s)   # cable break, stall
+        self.supervision.settings = s
 
     def set_settings(self, settings: ControllerSettings) -> None:
         """Run-time change of set-points: laws rebuilt, relay phase, cycles and limits state kept."""
@@ -180,6 +184,7 @@ class PhaseMachine:
             self.accounting.abandon()
         self.mode, self.reason, self.mode_entry_t = mode, reason, t_s
         self._fault_hold = fault_hold
+        self._fault_bits = 0
         self.phase = PHASE_NONE
         self._reset_loops(t_s)
         if mode in CYCLING_MODES and self._ctx.state is not None:
@@ -227,6 +232,10 @@ class PhaseMachine:
         link = self._link_ok(ctx)
         if not link:
             flags |= L.LIMIT_LINK_LOST
+        seen = self.supervision.update(t_s, None if stale else state, glider if link else None,
+                                       self.mode in FLYING_MODES or (self.mode == MODE_FAULT and self._fault_hold),
+                                       self.demand.pitch_setpoint_rad)
+        flags |= (L.LIMIT_CABLE_BREAK if seen.cable_break else 0) | (L.LIMIT_STALL if seen.stall else 0)
 
         # safe reactions, in order of severity
         if self.mode not in (MODE_STOP, MODE_FAULT):
@@ -240,13 +249,25 @@ class PhaseMachine:
                 self._fault(t_s, f'{what}: drives ramped to zero')
             elif faults:
                 self._fault(t_s, f'driver fault flags 0x{faults:x}: drives ramped to zero')
+            elif seen.cable_break:
+                self._fault(t_s, f'{seen.cable_break}: drives ramped to zero')
+                self._fault_bits = L.LIMIT_CABLE_BREAK      # shown while the FAULT lasts
             elif self.mode in FLYING_MODES and s.require_autopilot and not link:
                 self._fault(t_s, 'autopilot link lost: holding the retrieve current', hold=True)
-        elif self.mode == MODE_FAULT and self._fault_hold and (stale or faults):
-            self._fault_hold = False   # a worse fault on top of a lost link: ramp down after all
+            elif seen.stall_fault:
+                self._fault(t_s, seen.stall_fault, hold=True)
+                self._fault_bits = L.LIMIT_STALL
+            elif seen.stall:
+                self._stall_reel_in(t_s, glider)
+        elif self.mode == MODE_FAULT and self._fault_hold and (stale or faults or seen.cable_break):
+            self._fault_hold = False   # a worse fault on top of a held one: ramp down after all
             self._old = (self.demand.main_voltage_v, self.demand.storage_voltage_v)
             self.mode_entry_t = t_s
-            self.reason += '; then ' + ('stale winch state' if stale else 'driver fault') + ': ramped to zero'
+            worse = 'stale winch state' if stale else ('driver fault' if faults else 'cable break')
+            self.reason += f'; then {worse}: ramped to zero'
+            self._fault_bits |= L.LIMIT_CABLE_BREAK if seen.cable_break else 0
+        if self.mode == MODE_FAULT:
+            flags |= self._fault_bits
 
         main_v, storage_v, pitch = self._law(t_s, dt, state, glider)
 
@@ -345,6 +366,15 @@ class PhaseMachine:
                 return s.motor_k_e_vs_per_rad * st.motor_speed_radps, self._storage(st, dt), pitch
             return self._deploy(st, self.deploy_current_now_a), self._storage(st, dt), pitch
         return self._retrieve(st, dt, self.retrieve_current_now_a), self._storage(st, dt), pitch
+
+    def _stall_reel_in(self, t_s: float, glider: Optional[GliderInfo]) -> None:
+        """Stall (supervision.py): reel in at the retrieve current and pitch; the pull raises the apparent wind."""
+        why = f'glider stall (airspeed {glider.airspeed_mps:.1f} m/s): reel-in at the retrieve current'
+        if self.mode == MODE_DEPLOY:
+            self._enter(MODE_RETRIEVE, t_s, f'RETRIEVE: {why}')
+        elif self.mode in CYCLING_MODES and self.relay.phase == PHASE_REEL_OUT:
+            self.relay.phase = PHASE_REEL_IN       # the relay's own turn, early; the cycle goes on from there
+            self.reason = f'{MODE_NAMES[self.mode]}: {why}'
 
     def _slew(self, pitch: float, dt: float) -> float:
         """ADAPTIVE's pitch set-point is slew-limited: a step unloads the tether faster than the drum stops."""

@@ -105,9 +105,12 @@ class ControllerSettings:
                                       'main_current_peak_a (the driver trips there), A', 0.0, 20.0)
     limit_speed_lead_s: float = _f(0.15, 'the current limits predict the motor speed this far ahead from the '
                                    'estimated acceleration (estimate lag + one control period), s', 0.0, 1.0)
-    cable_break_time_s: float = _f(10.0, 'estimated tension below tension_margin_n this long while flying: cable '
+    cable_break_time_s: float = _f(15.0, 'estimated tension below tension_margin_n this long while flying: cable '
                                    'break, FAULT (longer than any normal slack at a phase turn), s', 0.5, 120.0)
-    stall_airspeed_mps: float = _f(12.0, 'glider airspeed (telemetry) below this is a stall, m/s', 0.0, 40.0)
+    stall_airspeed_mps: float = _f(15.0, 'glider airspeed (telemetry) below this, with the nose stall_pitch_excess_rad '
+                                   'above the set-point: a stall, m/s', 0.0, 40.0)
+    stall_pitch_excess_rad: float = _f(10 * DEG, 'a stall needs the pitch this far above our set-point (the '
+                                       'autopilot no longer holds it), rad', 0.0, 1.5)
     stall_debounce_s: float = _f(1.0, 'airspeed below stall_airspeed_mps this long: stall, reel in, s', 0.0, 30.0)
     stall_fault_s: float = _f(8.0, 'a stall lasting this long: FAULT holding the retrieve current, s', 0.0, 120.0)
     stall_recover_margin_mps: float = _f(2.0, 'a stall ends with the airspeed this far above stall_airspeed_mps, m/s',
