@@ -27,7 +27,8 @@ def add_identify_arguments(parser) -> None:
     parser.add_argument('--settle-s', type=float, default=0.5, help='s after a step before the motor is settled')
     parser.add_argument('--max-delay-s', type=float, default=0.0,
                         help='also fit a command-to-motor delay up to this, s (trades off against J: off by default)')
-    parser.add_argument('--no-tension', action='store_true', help='ignore /sim/truth tension (no-load analysis)')
+    parser.add_argument('--no-load', action='store_true',
+                        help='ignore the storage drive as a known load (the no-load analysis: K_t = K_e assumed)')
     parser.add_argument('--json', action='store_true', help='print the result as JSON')
 
 
@@ -54,7 +55,7 @@ def run_identify(args) -> int:
     from kite_control.bag.winch_record import record_from_bag
     try:
         bag = open_bag(args.bag)
-        rec = record_from_bag(bag, not args.no_tension)
+        rec = record_from_bag(bag, False if args.no_load else None)
         got = identify(rec, _winch_ratio(args), args.settle_s, args.max_delay_s)
     except (BagError, ValueError) as exc:
         print(f'kite identify: {exc}', file=sys.stderr)
