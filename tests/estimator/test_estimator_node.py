@@ -101,3 +101,16 @@ def test_estimator_chosen_by_parameter_at_run_time(graph):
     for j, s in enumerate(run.samples[:20]):
         _send(w, pub, _msg(s), j + 1)
     assert w.last('/winch/state').estimator == 'lag'
+
+
+def test_a_burst_is_answered_one_to_one_in_order(graph):
+    """Messages published back to back (faster than one executor wake-up each, as a replay at R = 10 or
+    a busy machine delivers them): every one answered, in order, none dropped."""
+    proc, w, pub = graph
+    run = simulate(4.0, lambda t: 12.0, lambda t: 80.0, omega0=400.0)
+    msgs = [_msg(s) for s in run.samples[:480]]
+    for m in msgs:  # no waiting in between
+        pub.publish(m)
+    assert w.wait_for(lambda: w.count('/winch/state') >= len(msgs), 30.0), w.count('/winch/state')
+    got = [(st.header.stamp.sec, st.header.stamp.nanosec) for st in w.messages['/winch/state']]
+    assert got == [(m.header.stamp.sec, m.header.stamp.nanosec) for m in msgs]
