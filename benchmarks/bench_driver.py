@@ -356,8 +356,11 @@ def render_load(a):
     if not a:
         return '\nAUTO under load: not measured in this run (`bench_driver.py --auto-under-load`).\n'
     kinds = ', '.join(f'{k} x{n}' for k, n in a['driver_faults_by_kind'].items()) or 'none'
-    before = ('none: each would be false (nothing injected); docs/reliability.md defect 1 counted 10 in 600 s '
-              'at load 11-16 before this round')
+    causes = '\n'.join(f'- {c}' for c in a['driver_fault_causes']) or '- none'
+    left = '; '.join(f"{f['t_s']} s: {f['controller']}" for f in a['controller_left_auto']) or 'it did not'
+    false = sum(n for k, n in a['driver_faults_by_kind'].items() if k in ('STORAGE_OVERSPEED', 'ENCODER_STALE'))
+    before = (f'{false} STORAGE_OVERSPEED / ENCODER_STALE (the load-induced false trips of docs/reliability.md '
+              'defect 1: 10 in 600 s at load 11-16 before this round, 9 of them these two kinds)')
     return f"""
 ## AUTO under artificial CPU load (false trips)
 
@@ -370,12 +373,27 @@ before the loops, {a['loadavg_1min_range'][0]}-{a['loadavg_1min_range'][1]} duri
 | --- | --- | --- |
 | driver faults raised (all kinds) | {sum(a['driver_faults_by_kind'].values())} ({kinds}) | {before} |
 | controller left AUTO / operator re-arms | {len(a['controller_left_auto'])} / {a['rearms']} | 0 |
-| pumping cycles completed during the load | {a['pumping_cycles']} | the graph kept working |
+| controller cycle_count at the end minus at the start | {a['pumping_cycles']} | (a re-arm restarts AUTO) |
+
+The driver's causes, in order (each is what it measured; none was injected):
+
+{causes}
+
+Why the controller left AUTO: {left}. A MAIN_OVERCURRENT here is a real reading above 29 A (the 1122
+says so for 4 readings in a row), not a scheduling artefact: either the controller's demand (until it
+limits its voltage so the current stays below 29 A) or the neutral after another trip (at neutral the
+Sabertooth brakes; a glider pulling the drum then drives a braking current through the motor).
 """
 
 
 def main():
     t0 = time.monotonic()
+    if '--render' in sys.argv:                # the page again from the stored figures
+        with open(OUT) as f:
+            results = json.load(f)
+        with open(PERF_MD, 'w') as f:
+            f.write(render(results))
+        return 0
     if '--auto-under-load' in sys.argv:       # merged into the figures of the last full run
         with open(OUT) as f:
             results = json.load(f)
