@@ -345,17 +345,18 @@ class Safety:
             self._unloaded_since = None
 
     def _storage_voltage_span(self, t: float) -> Tuple[float, float]:
-        """Least and greatest storage voltage applied in [t - storage_speed_lag_s, t] (the latest if none)."""
+        """Least and greatest storage voltage in effect over [t - storage_speed_lag_s, t] (the latest if none)."""
         start = t - self.settings.storage_speed_lag_s
-        vs = [self._out.storage_applied_v]
-        before = None
+        vs, before = [], None
         for tf, v in self._storage_v_hist:
             if tf <= start:
                 before = v                 # in effect when the span began
-            else:
+            elif tf <= t:                  # a frame written after the reading cannot be in it
                 vs.append(v)
         if before is not None:
             vs.append(before)
+        if not vs:
+            vs.append(self._out.storage_applied_v)
         return min(vs), max(vs)
 
     def _motor_speed(self, t: float) -> float:
