@@ -131,3 +131,56 @@ def test_rearms_a_watchdog_latched_driver_but_not_after_estop(graph):
         assert not any(m.arm for m in list(w.messages['/winch/command'])[n + 5:])
     finally:
         w.node.destroy_timer(timer)
+
+
+def test_cable_break_in_the_full_graph_faults_and_drives_neutral():
+    """Sim (baseline, airborne: a calm start on the held winch), driver (sim backend), estimator and
+    controller as processes; AUTO; the sim's cable_break fault -> the controller's FAULT naming the cable
+    (cable_break_time_s shortened to 3 s to keep the test short), drives to neutral, retrieve pitch."""
+    from kite_interfaces.msg import ControllerStatus as CS
+    from kite_interfaces.msg import SimTruth, WinchSensors
+    from kite_interfaces.srv import SimFault
+    procs = [start_node('kite_sim', 'sim', '-p', 'scenario:=baseline', '-p', 'start_airborne:=true',
+                        '-p', 'mavlink_url:=udpout:127.0.0.1:9'),          # no bridge: MAVLink to the discard port
+             start_node('kite_winch_driver', 'winch_driver', '-p', 'backend:=sim'),
+             start_node('kite_control', 'estimator'),
+             start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', 'require_autopilot:=false',
+                        '-p', 'cable_break_time_s:=3.0', '-p', 'estimate_timeout_s:=1.5')]
+    w = Watcher('cable_break_test')
+    logs = lambda: '\n'.join(f'--- {p.name}:\n' + p.output()[-2500:] for p in procs)   # noqa: E731
+    try:
+        w.subscribe(CS, '/controller/status', keep=2000)
+        w.subscribe(SimTruth, '/sim/truth', keep=5000)
+        w.subscribe(WinchSensors, '/winch/sensors', keep=50)
+        since = [None]
+
+        def driving():   # AUTO, driver healthy, pulses engaged (the winch unlocked) for 1 s
+            st, ws, tr = w.last('/controller/status'), w.last('/winch/sensors'), w.last('/sim/truth')
+            ok = (st is not None and st.mode == CS.MODE_AUTO and ws is not None and ws.fault_flags == 0
+                  and tr is not None and tr.pulses_engaged)
+            since[0] = (since[0] or time.monotonic()) if ok else None
+            return ok and time.monotonic() - since[0] >= 1.0
+        assert w.wait_for(driving, 60.0), (w.last('/controller/status'), w.last('/winch/sensors'), logs())
+        res = w.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=SimFault.Request.FAULT_CABLE_BREAK,
+                                                                     active=True), 10.0)
+        assert res is not None and res.success, res
+        t_inject = time.monotonic()
+        st = w.wait_for_message('/controller/status', 20.0, where=lambda m: m.mode == CS.MODE_FAULT)
+        assert st is not None, (w.last('/controller/status'), logs())
+        t_fault = time.monotonic()
+        assert 'cable' in st.last_transition_reason, st.last_transition_reason
+        assert st.limit_flags & 512, st.limit_flags                     # LIMIT_CABLE_BREAK (limits.py)
+        assert st.pitch_setpoint_rad == pytest.approx(st.pitch_retrieve_rad)
+        # the ramp of Figure 10.12 (1.5 s) brings the command to zero and the Sabertooth to neutral
+        st = w.wait_for_message('/controller/status', 15.0, where=lambda m: m.mode == CS.MODE_FAULT
+                                and m.main_voltage_cmd_v == 0.0 and m.storage_voltage_cmd_v == 0.0)
+        assert st is not None, (w.last('/controller/status'), logs())
+        tr = w.wait_for_message('/sim/truth', 15.0, where=lambda m: not m.pulses_engaged or m.pulse_age_s > 0.06
+                                or (abs(m.main_pulse_us - 1500.0) < 0.5 and abs(m.storage_pulse_us - 1500.0) < 0.5))
+        assert tr is not None, (w.last('/sim/truth'), logs())
+        print(f'cable break: inject -> FAULT {1000 * (t_fault - t_inject):.0f} ms, '
+              f'-> neutral {1000 * (time.monotonic() - t_inject):.0f} ms')
+    finally:
+        w.close()
+        for p in reversed(procs):
+            p.stop()

@@ -1,6 +1,16 @@
-"""The full graph as separate processes (sim, driver, estimator, controller) over DDS: AUTO at 22 m/s
-generates net positive electrical energy over at least 5 cycles. Long (a few minutes of real time):
-marked soak, run by `make soak`."""
+"""The full graph as separate processes (sim, winch_driver with the sim backend, estimator, controller,
+mavlink_bridge) over DDS and MAVLink/UDP: AUTO at 22 m/s generates net positive electrical energy over
+at least 5 cycles. Long (about 10 minutes of real time): marked soak, run by `make soak`.
+
+Figures (cycles, energy per cycle, mean electrical power, faults, peak true current, the moment the
+sim unlocked the winch) are printed and, when $KITE_FULL_GRAPH_JSON names a file, written there as JSON
+(docs/perf/controller_graph.md was written from it)."""
+import json
+import os
+import socket
+import threading
+import time
+
 import pytest
 
 from helpers.procs import start_node
@@ -8,33 +18,93 @@ from helpers.ros import Watcher
 
 pytestmark = [pytest.mark.integration, pytest.mark.soak, pytest.mark.timeout(900)]
 GEAR = '2.0'   # thesis-6.4c: gear 2, deploy 25 A, retrieve 3 A, retrieve pitch -3 deg
+CYCLES_WANTED = 6  # the first cycle starts off the relay (the airborne start at 100 m): 5 whole ones after it
+DRIVER_SELF_CLEARING = 1 | 256   # COMMAND_STALE, NOT_ARMED: the controller re-arms those itself
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
 
 
 def test_auto_generates_over_five_cycles_at_22_mps():
-    from kite_interfaces.msg import ControllerStatus
+    from kite_interfaces.msg import ControllerStatus, SimTruth, WinchSensors
+    port = free_udp_port()
     procs = [
         start_node('kite_sim', 'sim', '-p', 'scenario:=thesis-6.4c', '-p', 'start_airborne:=true',
-                   '-p', 'mavlink_url:=udpout:127.0.0.1:14999'),
-        start_node('kite_winch_driver', 'winch_driver'),
+                   '-p', f'mavlink_url:=udpout:127.0.0.1:{port}'),
+        start_node('kite_winch_driver', 'winch_driver', '-p', 'backend:=sim'),
         start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', f'gear_ratio:={GEAR}'),
-        # a short relay (95..115 m) so five cycles fit in a few minutes; set-points as thesis-6.4c
+        start_node('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{port}'),
+        # a short relay (95..115 m) so six cycles fit in ten minutes; set-points as thesis-6.4c; no drum
         start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', f'gear_ratio:={GEAR}',
-                   '-p', 'require_autopilot:=false', '-p', 'cable_min_m:=95.0', '-p', 'cable_max_m:=115.0',
+                   '-p', 'cable_min_m:=95.0', '-p', 'cable_max_m:=115.0',
                    '-p', 'deploy_current_a:=25.0', '-p', 'retrieve_current_a:=3.0',
                    '-p', 'pitch_retrieve_rad:=-0.0524', '-p', 'storage_current_a:=0.0',
-                   '-p', 'estimate_timeout_s:=1.5'),   # no drum in thesis-6.4c; a loaded test machine
+                   '-p', 'estimate_timeout_s:=1.5'),   # a loaded test machine
     ]
+    seen = {'faults': 0, 'fault_times': [], 'max_true_current_a': 0.0, 'first_drive_t': None,
+            'fault_modes': []}
+    lock = threading.Lock()
     w = Watcher('full_graph_test')
+    t0 = time.monotonic()
+
+    def on_sensors(msg):
+        with lock:
+            new = msg.fault_flags & ~seen['faults']
+            if new:
+                seen['fault_times'].append((round(time.monotonic() - t0, 2), int(msg.fault_flags)))
+            seen['faults'] |= msg.fault_flags
+
+    def on_truth(msg):
+        with lock:
+            seen['max_true_current_a'] = max(seen['max_true_current_a'], abs(msg.main_current_a))
+            if seen['first_drive_t'] is None and msg.pulses_engaged and abs(msg.main_pulse_us - 1500.0) > 0.5:
+                seen['first_drive_t'] = msg.sim_time_s
+
+    def on_status(msg):
+        if msg.mode == ControllerStatus.MODE_FAULT and not seen['fault_modes']:
+            seen['fault_modes'].append(msg.last_transition_reason)
+
     try:
         w.subscribe(ControllerStatus, '/controller/status', keep=50)
-        st = w.wait_for_message('/controller/status', 600.0, where=lambda m: m.cycle_count >= 6)
+        w.node.create_subscription(WinchSensors, '/winch/sensors', on_sensors, 50)
+        w.node.create_subscription(SimTruth, '/sim/truth', on_truth, 50)
+        w.node.create_subscription(ControllerStatus, '/controller/status', on_status, 10)
+        done = w.wait_for(lambda: (w.last('/controller/status') is not None
+                                   and (w.last('/controller/status').cycle_count >= CYCLES_WANTED
+                                        or w.last('/controller/status').mode == ControllerStatus.MODE_FAULT)),
+                          720.0)
+        st = w.last('/controller/status')
         logs = '\n'.join(p.name + ':\n' + p.output()[-3000:] for p in procs)
-        assert st is not None, (w.last('/controller/status'), logs)
-        cycles = [c for c in st.cycles if c.index >= 2]          # the first cycle starts off the relay
-        assert len(cycles) >= 5
+        cycles = [c for c in st.cycles if c.index >= 2] if st else []   # the first starts off the relay
         energy = sum(c.elec_energy_generated_j for c in cycles)
-        assert energy > 0.0, [(c.index, c.elec_energy_generated_j) for c in cycles]
-        assert st.mode == ControllerStatus.MODE_AUTO, st.last_transition_reason
+        figures = {
+            'wall_s': round(time.monotonic() - t0, 1), 'cycles_counted': st.cycle_count if st else 0,
+            'cycles': [{'index': c.index, 'duration_s': round(c.duration_s, 2),
+                        'elec_energy_j': round(c.elec_energy_generated_j, 1),
+                        'mech_energy_j': round(c.mech_energy_j, 1),
+                        'mean_elec_power_w': round(c.mean_elec_power_w, 2),
+                        'mean_mech_power_w': round(c.mean_mech_power_w, 2)} for c in cycles],
+            'net_elec_energy_j': round(energy, 1),
+            'mean_elec_power_w': round(energy / sum(c.duration_s for c in cycles), 2) if cycles else None,
+            'final_mode': st.mode_name if st else None,
+            'last_reason': st.last_transition_reason if st else None,
+            'driver_fault_flags_seen': seen['faults'], 'driver_fault_onsets': seen['fault_times'],
+            'controller_fault': seen['fault_modes'], 'max_true_main_current_a': round(seen['max_true_current_a'], 1),
+            'first_drive_pulse_sim_t_s': seen['first_drive_t'], 'load_average_end': os.getloadavg()[0],
+        }
+        print('full graph figures:', json.dumps(figures))
+        if os.environ.get('KITE_FULL_GRAPH_JSON'):
+            with open(os.environ['KITE_FULL_GRAPH_JSON'], 'w') as f:
+                json.dump(figures, f, indent=1)
+        assert done and st is not None, (st, logs)
+        assert st.mode == ControllerStatus.MODE_AUTO, (st.last_transition_reason, figures, logs)
+        assert len(cycles) >= 5, figures
+        assert energy > 0.0, figures
+        # the driver never tripped on anything but its self-clearing watchdog latch / not-armed hold
+        assert seen['faults'] & ~DRIVER_SELF_CLEARING == 0, figures
     finally:
         w.close()
         for p in reversed(procs):

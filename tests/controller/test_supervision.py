@@ -48,9 +48,20 @@ def test_supervision_cable_break_only_after_the_time():
     assert sup.update(S.cable_break_time_s - 0.1, low, None, True).cable_break is None
     why = sup.update(S.cable_break_time_s + 0.01, low, None, True).cable_break
     assert why is not None and 'cable break' in why and 'tension_margin_n' in why
-    # tension back above the margin restarts the clock; not flying: nothing
-    assert sup.update(20.0, state(tension=30.0), None, True).cable_break is None
-    assert sup.update(20.0 + S.cable_break_time_s - 0.1, low, None, True).cable_break is None
+    # tension back above the margin for cable_break_reset_s restarts the clock; a noise spike does not
+    sup.reset()
+    sup.update(0.0, low, None, True)
+    sup.update(1.0, state(tension=12.0), None, True)                     # one noisy sample above
+    assert sup.update(S.cable_break_time_s + 0.01, low, None, True).cable_break is not None
+    sup.reset()
+    sup.update(0.0, low, None, True)
+    sup.update(1.0, state(tension=30.0), None, True)
+    sup.update(1.0 + S.cable_break_reset_s + 0.01, state(tension=30.0), None, True)   # really back
+    assert sup.update(S.cable_break_time_s + 0.01, low, None, True).cable_break is None
+    t_low = S.cable_break_time_s + 0.01                                 # the clock restarted here
+    assert sup.update(t_low + S.cable_break_time_s - 0.1, low, None, True).cable_break is None
+    assert sup.update(t_low + S.cable_break_time_s + 0.01, low, None, True).cable_break is not None
+    # not flying: nothing
     sup.reset()
     assert sup.update(100.0, low, None, False).cable_break is None
     assert sup.update(100.0 + 2 * S.cable_break_time_s, low, None, False).cable_break is None
@@ -61,7 +72,7 @@ def test_normal_slack_shorter_than_the_time_keeps_cycling():
     _, t = run(pm, t, S.cable_break_time_s * 0.8, tension=0.0)     # a long slack at a turn, but shorter
     assert pm.mode == P.MODE_AUTO
     assert pm.limit_flags & L.LIMIT_TENSION_LOW and not pm.limit_flags & L.LIMIT_CABLE_BREAK
-    _, t = run(pm, t, 1.0, tension=40.0)
+    _, t = run(pm, t, S.cable_break_reset_s + 0.5, tension=40.0)
     _, t = run(pm, t, S.cable_break_time_s * 0.8, tension=0.0)     # the clock restarted
     assert pm.mode == P.MODE_AUTO
 

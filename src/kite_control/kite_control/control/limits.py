@@ -74,8 +74,9 @@ class Limits:
     def apply(self, main_v: float, storage_v: float, x: LimitInput) -> Tuple[float, float, int]:
         s = self.settings
         flags = 0
-        # eq 3.25: back emf, at the speed the drum will have when this command acts (the estimate lags)
-        emf = s.motor_k_e_vs_per_rad * (x.motor_speed_radps + x.motor_accel_radps2 * s.limit_speed_lead_s)
+        emf = s.motor_k_e_vs_per_rad * x.motor_speed_radps        # eq 3.25: back emf
+        # and at the speed the drum will have when this command acts (the estimate lags)
+        emf_ahead = s.motor_k_e_vs_per_rad * (x.motor_speed_radps + x.motor_accel_radps2 * s.limit_speed_lead_s)
         i_lim, i_flag = self.current_limit_a()
         if x.flying:          # first: the cable-length rules below override it
             if x.tension_n < s.tension_margin_n:
@@ -92,7 +93,13 @@ class Limits:
             flags |= LIMIT_CABLE_MIN
             if x.motor_speed_radps <= 0.0:
                 main_v = max(main_v, emf)
-        lo, hi = emf - s.motor_resistance_ohm * i_lim, emf + s.motor_resistance_ohm * i_lim
+        # the current window holds at the present and at the predicted speed (their intersection): the
+        # prediction may only tighten it, since a window widened along an acceleration the motor itself
+        # drives would feed that acceleration (measured: a drum run away at -30 A on reel-in)
+        r_i = s.motor_resistance_ohm * i_lim
+        lo, hi = max(emf, emf_ahead) - r_i, min(emf, emf_ahead) + r_i
+        if lo > hi:                       # they disagree by more than the window: halfway between
+            lo = hi = 0.5 * (emf + emf_ahead)
         if main_v < lo or main_v > hi:
             flags |= i_flag
             main_v = min(max(main_v, lo), hi)

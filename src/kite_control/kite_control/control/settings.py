@@ -107,6 +107,8 @@ class ControllerSettings:
                                    'estimated acceleration (estimate lag + one control period), s', 0.0, 1.0)
     cable_break_time_s: float = _f(15.0, 'estimated tension below tension_margin_n this long while flying: cable '
                                    'break, FAULT (longer than any normal slack at a phase turn), s', 0.5, 120.0)
+    cable_break_reset_s: float = _f(0.5, 'the cable-break clock stops only after the estimated tension has been '
+                                    'above tension_margin_n this long (the estimate is noisy), s', 0.0, 10.0)
     stall_airspeed_mps: float = _f(15.0, 'glider airspeed (telemetry) below this, with the nose stall_pitch_excess_rad '
                                    'above the set-point: a stall, m/s', 0.0, 40.0)
     stall_pitch_excess_rad: float = _f(10 * DEG, 'a stall needs the pitch this far above our set-point (the '

@@ -2,7 +2,8 @@
 
 The reactions are the PhaseMachine's (phases.py) and are listed in docs/controller.md (safe reactions):
 - cable break: the estimated tension (eq 3.26, from current and acceleration) stays below
-  tension_margin_n for cable_break_time_s while a flying mode pulls on the cable. A slack tether at a
+  tension_margin_n for cable_break_time_s (not above it for cable_break_reset_s in between: the
+  estimate is noisy) while a flying mode pulls on the cable. A slack tether at a
   phase turn looks the same to the winch, so only the duration tells them apart: the default waits
   longer than the longest normal low-tension episode measured in AUTO and ADAPTIVE batch runs
   (docs/perf/controller_graph.md). Reaction: FAULT, drives ramped to zero, retrieve pitch.
@@ -37,6 +38,7 @@ class Supervision:
 
     def reset(self) -> None:
         self._low_since: Optional[float] = None
+        self._high_since: Optional[float] = None
         self._slow_since: Optional[float] = None
         self._stalled = False
 
@@ -51,13 +53,21 @@ class Supervision:
             return Verdict()
         cable = None
         if state is not None and state.valid:
+            # the estimate is noisy (+-10 N on a free drum): the clock stops only when the tension has been
+            # back above the margin for cable_break_reset_s
             if state.tension_n < s.tension_margin_n:
+                self._high_since = None
+            elif self._high_since is None:
+                self._high_since = t_s
+            if self._high_since is not None and t_s - self._high_since >= s.cable_break_reset_s:
+                self._low_since = None
+            elif state.tension_n < s.tension_margin_n or self._low_since is not None:
                 self._low_since = t_s if self._low_since is None else self._low_since
                 low_s = t_s - self._low_since
                 if low_s >= s.cable_break_time_s:
-                    cable = (f'cable break: estimated tension {state.tension_n:.1f} N below tension_margin_n '
-                             f'{s.tension_margin_n:g} N for {low_s:.1f} s (cable_break_time_s '
-                             f'{s.cable_break_time_s:g} s, longer than any normal slack)')
+                    cable = (f'cable break: estimated tension below tension_margin_n {s.tension_margin_n:g} N for '
+                             f'{low_s:.1f} s (cable_break_time_s {s.cable_break_time_s:g} s, longer than any normal '
+                             f'slack; now {state.tension_n:.1f} N)')
             else:
                 self._low_since = None
         stall, stall_fault = False, None

@@ -43,6 +43,10 @@ START_MODES = {'stop': None, 'auto': P.MODE_AUTO, 'adaptive': P.MODE_ADAPTIVE}
 NODE_SPECS = [
     ParamSpec('start_mode', 'stop', 'mode to enter on its own once state and link are fresh (LAUNCH first '
               'if the glider is on the ground)', choices=tuple(START_MODES)),
+    ParamSpec('start_settle_s', 3.0, 'start_mode waits until the autopilot link has been up this long, so the '
+              'glider already flies at our (STOP: retrieve) pitch set-point: an airborne start at the scenario\'s '
+              '20 deg porpoises on the held tether up to ~900 N, more than the winch can take at its peak current', 0.0,
+              60.0),
     ParamSpec('status_rate_hz', 10.0, 'rate of /controller/status and /glider/pitch_setpoint, Hz', 5.0, 100.0),
     realtime_spec(20),
 ]
@@ -71,6 +75,7 @@ class ControllerNode(Node):
         self._seq = 0
         self._started = self.params['start_mode'] == 'stop'
         self._last_refusal = ''
+        self._link_since: Optional[float] = None
         self.create_subscription(WinchState, '/winch/state', self._on_state, INPUT)
         self.create_subscription(GliderState, '/glider/state', self._on_glider, INPUT)
         self.create_subscription(LinkStatus, '/glider/link', self._on_link, LATCHED)
@@ -150,6 +155,13 @@ class ControllerNode(Node):
 
     def _autostart(self, ctx: P.Context) -> None:
         mode = START_MODES[self.params['start_mode']]
+        g = ctx.glider
+        if g is not None and g.link_ok and ctx.t_s - g.t_s <= self.pm.settings.glider_timeout_s:
+            self._link_since = ctx.t_s if self._link_since is None else self._link_since
+            if ctx.t_s - self._link_since < self.params['start_settle_s']:
+                return                  # the autopilot is still taking up our pitch set-point
+        else:
+            self._link_since = None
         ok, reason = self.pm.request_mode(mode, ctx)
         if not ok and 'on the ground' in reason:
             ok, reason = self.pm.request_mode(P.MODE_LAUNCH, ctx, after_launch=mode)
