@@ -440,7 +440,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     tmp = tempfile.mkdtemp(prefix='bench-bag-')
     results = {}
-    if args.skip and os.path.exists(OUT_JSON):  # a partial run updates the parts it measured
+    if os.path.exists(OUT_JSON):  # a run updates the parts it measured and keeps the others
         with open(OUT_JSON) as f:
             results = json.load(f)
     machine_key = 'machine_of_partial_run' if args.skip else 'machine'
