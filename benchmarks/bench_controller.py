@@ -185,7 +185,8 @@ def main() -> int:
             i += 2
             pa, pd = auto['mean_elec_power_w'], adaptive['mean_elec_power_w']
             sweep.append({'estimator': est, 'wind_mps': w, 'auto': auto, 'adaptive': adaptive,
-                          'elec_ratio_adaptive_to_auto': (pd / pa) if pa and pa > 0 else None})
+                          # no AUTO cycle after the warm-up: no ratio (the thesis's heuristic failing)
+                          'elec_ratio_adaptive_to_auto': (pd / pa) if auto['cycles'] and pa > 0 else None})
     doc = {'what': 'kite sim runs of the controller: Table 6.4 rows (AUTO) and ADAPTIVE vs AUTO, gear 2',
            'duration_s': a.duration, 'machine': f'{platform.machine()} {os.cpu_count()} cpu',
            'table_duration_s': table_s, 'load_average_before': load_before, 'load_average_after': os.getloadavg(),
