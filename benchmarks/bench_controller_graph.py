@@ -117,7 +117,7 @@ def latency(rate_hz: float, window_s: float = 20.0) -> dict:
              start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', 'gear_ratio:=2.0'),
              start_node('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{port}'),
              start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', 'gear_ratio:=2.0',
-                        '-p', 'cable_min_m:=95.0', '-p', 'cable_max_m:=115.0', '-p', 'deploy_current_a:=25.0',
+                        '-p', 'cable_min_m:=95.0', '-p', 'cable_max_m:=115.0', '-p', 'deploy_current_a:=20.0',
                         '-p', 'retrieve_current_a:=3.0', '-p', 'pitch_retrieve_rad:=-0.0524',
                         '-p', 'storage_current_a:=0.0', '-p', f'control_rate_hz:={rate_hz}',
                         '-p', f'timing_window_s:={window_s}')]

@@ -127,3 +127,14 @@ def test_peak_window_holds_in_launch_and_stop(mode_launch):
         v, _, flags = lim.apply(0.0, 0.0, x(omega=450.0, flying=False))
         assert (v - KE * 450.0) / R == pytest.approx(-PEAK)
     assert flags & L.LIMIT_CURRENT_PEAK
+
+
+def test_the_prediction_only_tightens_the_window():
+    """A drum the motor itself accelerates (reel-in, no load) must not get a window widened along it: that
+    fed a run-away at -30 A in the full graph (measured)."""
+    lim = L.Limits(S)
+    omega, accel = -100.0, -400.0           # reeling in, speeding up under the motor's own pull
+    inp = L.LimitInput(250.0, omega, -20.0, 0.0, 24.0, True, False, accel)
+    v, _, flags = lim.apply(-24.0, 0.0, inp)
+    assert (v - KE * omega) / R == pytest.approx(-PEAK)     # the present speed's window binds, not the predicted
+    assert flags & L.LIMIT_CURRENT_PEAK

@@ -47,6 +47,8 @@ NODE_SPECS = [
               'glider already flies at our (STOP: retrieve) pitch set-point: an airborne start at the scenario\'s '
               '20 deg porpoises on the held tether up to ~900 N, more than the winch can take at its peak current', 0.0,
               60.0),
+    ParamSpec('timing_window_s', 20.0, 'the latency and control-rate figures on /diagnostics cover this last '
+              'stretch of time, s', 1.0, 600.0),
     ParamSpec('status_rate_hz', 10.0, 'rate of /controller/status and /glider/pitch_setpoint, Hz', 5.0, 100.0),
     realtime_spec(20),
 ]
@@ -67,8 +69,8 @@ class ControllerNode(Node):
         self.pm = P.PhaseMachine(settings)
         self._state: Optional[StateEstimate] = None
         self._state_stamp_s: Optional[float] = None
-        self._latency_s: deque = deque(maxlen=2000)   # command time - sensor stamp of the state it used
-        self._cmd_times: deque = deque(maxlen=2000)
+        self._latency_s: deque = deque(maxlen=60000)   # (command time, command time - sensor stamp of its state)
+        self._cmd_times: deque = deque(maxlen=60000)
         self._glider: Optional[GliderInfo] = None
         self._link: Optional[LinkStatus] = None
         self._faults = 0
@@ -199,7 +201,7 @@ class ControllerNode(Node):
         self._cmd_times.append(t_cmd)
         fresh = ctx.state is not None and t_cmd - ctx.state.t_s < self.pm.settings.estimate_timeout_s
         if self._state_stamp_s and fresh:
-            self._latency_s.append(t_cmd - self._state_stamp_s)
+            self._latency_s.append((t_cmd, t_cmd - self._state_stamp_s))
 
     def _on_set_mode(self, req: SetMode.Request, res: SetMode.Response) -> SetMode.Response:
         ok, reason = self.pm.request_mode(int(req.mode), self._ctx())
@@ -239,15 +241,16 @@ class ControllerNode(Node):
 
     def timing(self) -> dict:
         """Sensor-to-command latency (sensor stamp of the state used -> command) and the achieved rate."""
-        out = {}
-        lat = sorted(self._latency_s)
+        out = {'scheduling': self.scheduling}
+        since = (self._cmd_times[-1] if self._cmd_times else 0.0) - self.params['timing_window_s']
+        lat = sorted(x for t, x in self._latency_s if t >= since)
         if lat:
             out['latency_p50_ms'] = f'{1000 * lat[len(lat) // 2]:.2f}'
             out['latency_p99_ms'] = f'{1000 * lat[min(len(lat) - 1, int(0.99 * len(lat)))]:.2f}'
-        if len(self._cmd_times) > 1:
-            span = self._cmd_times[-1] - self._cmd_times[0]
-            if span > 0:
-                out['control_rate_hz'] = f'{(len(self._cmd_times) - 1) / span:.2f}'
+            out['latency_samples'] = len(lat)
+        cmds = [t for t in self._cmd_times if t >= since]
+        if len(cmds) > 1 and cmds[-1] > cmds[0]:
+            out['control_rate_hz'] = f'{(len(cmds) - 1) / (cmds[-1] - cmds[0]):.2f}'
         return out
 
 

@@ -63,10 +63,11 @@ SPECS = [
     ParamSpec('nice', -10, 'niceness of the stepping thread when it is not real-time (below 0 needs CAP_SYS_NICE)',
               -20, 19, read_only=True),
     ParamSpec('start_airborne', False, 'start with the glider already flying on the tether (kite up --mode); the '
-              'winch is held locked until the first engaged, non-neutral main pulse (so the glider does not pull '
-              'cable against the neutral, braking drive before the controller arms)'),
+              'flight is held (plant not stepped, winch locked) until the first engaged, non-neutral main pulse, so '
+              'the controller takes over the start the batch runner simulates'),
 ]
 NEUTRAL_TOLERANCE_US = 0.5   # a main pulse further than this from 1500 us is a drive command
+HELD_REPORT_PERIOD_S = 0.1   # position reports while the airborne start is held
 
 # SimFault.srv FAULT_* bit -> kite_sim.plant.Plant.inject_fault name
 FAULT_NAMES = {
@@ -104,6 +105,7 @@ class SimNode(Node):
         self._servo: Optional[HwServo] = None
         self._servo_rx_s = -math.inf
         self._winch_held = False    # airborne start: winch locked until the controller drives it
+        self._held_report_s = -math.inf
         self._counts = {'encoder': 0, 'analog': 0, 'truth': 0, 'servo': 0, 'servo_refused': 0, 'resets': 0}
         self._start_s = time.monotonic()
         self._sim_t0 = 0.0
@@ -165,12 +167,15 @@ class SimNode(Node):
             return self.load_error
         self.plant, self.load_error, self._faults = plant, '', 0
         # airborne start: before the controller's first command the driver holds neutral (0 V), and the
-        # glider's start-up pull would drive the regenerative Sabertooth past the driver's peak current
+        # glider's start-up pull would drive the regenerative Sabertooth past the driver's peak current.
+        # A locked winch alone is not enough (measured, thesis-6.4c): on a fixed tether the glider
+        # porpoises (10-930 N) at 20 deg, or dives slack at the STOP pitch and snaps the drum to 4 m/s on
+        # release. So the flight waits, at its airborne start, for the controller's first drive pulse.
         self._winch_held = bool(self.p['start_airborne'] or plant.scenario.raw['sim']['start'] == 'airborne')
         plant.lock_winch(self._winch_held)
         if self._winch_held:
-            self.get_logger().info('airborne start: winch held locked until the first engaged, non-neutral '
-                                   'main pulse')
+            self.get_logger().info('airborne start: flight held (winch locked) until the first engaged, '
+                                   'non-neutral main pulse')
         self._sim_t0 = plant.t - (time.monotonic() - self._start_s)
         self.emulator.set_plant(plant)
         return ''
@@ -214,7 +219,10 @@ class SimNode(Node):
         try:
             self._apply_pulses(now)
             # skipped periods are stepped too, so simulated time keeps up with the wall clock
-            self.plant.step(verdict.periods * self.p['step_period_s'])
+            if not self._winch_held:
+                self.plant.step(verdict.periods * self.p['step_period_s'])
+            elif now - self._held_report_s >= HELD_REPORT_PERIOD_S:
+                self._report_position(now)
         except (ValueError, ArithmeticError) as exc:  # the model left its validity: stop, say why, await reset
             self.load_error = f'plant stopped at t = {self.plant.t:.3f} s: {exc}'
             self.get_logger().error(f'{self.load_error}; /sim/reset restarts the scenario')
@@ -230,11 +238,21 @@ class SimNode(Node):
             if self._winch_held and abs(s.main_pulse_us - 1500.0) > NEUTRAL_TOLERANCE_US:
                 self._winch_held = False
                 self.plant.lock_winch(False)
-                self.get_logger().info(f'winch unlocked at t = {self.plant.t:.2f} s: first drive pulse '
-                                       f'{s.main_pulse_us:.1f} us')
+                self._sim_t0 = self.plant.t - (now - self._start_s)   # simulated time starts now
+                self.get_logger().info(f'winch unlocked, flight released at t = {self.plant.t:.2f} s: first '
+                                       f'drive pulse {s.main_pulse_us:.1f} us')
             self.plant.set_pulses(s.main_pulse_us, s.storage_pulse_us)
         else:
             self.plant.set_pulses(None, None)  # the Sabertooth's R/C timeout stops the motors
+
+    def _report_position(self, now: float) -> None:
+        """A held winch sends no encoder events; the 1047 still reports its position on attach, so the driver
+        (and the estimator's cable length) know where the drum is: a zero-change event at 10 Hz while held."""
+        self._held_report_s = now
+        enc = self.plant.encoder
+        self.pub_encoder.publish(HwEncoder(header=self._header(), position=int(enc.reported), position_change=0,
+                                           time_change_ms=float(HELD_REPORT_PERIOD_S * 1000.0),
+                                           event_time_s=float(self.plant.t)))   # the (held) device time
 
     def _header(self) -> Header:
         return Header(stamp=self.get_clock().now().to_msg(), frame_id='winch')
