@@ -221,8 +221,10 @@ class SimNode(Node):
             # skipped periods are stepped too, so simulated time keeps up with the wall clock
             if not self._winch_held:
                 self.plant.step(verdict.periods * self.p['step_period_s'])
-            elif now - self._held_report_s >= HELD_REPORT_PERIOD_S:
-                self._report_position(now)
+            else:   # held: the world waits, its clock runs (device times keep rising, as on a still winch)
+                self.plant.t += verdict.periods * self.p['step_period_s']
+                if now - self._held_report_s >= HELD_REPORT_PERIOD_S:
+                    self._report_position(now)
         except (ValueError, ArithmeticError) as exc:  # the model left its validity: stop, say why, await reset
             self.load_error = f'plant stopped at t = {self.plant.t:.3f} s: {exc}'
             self.get_logger().error(f'{self.load_error}; /sim/reset restarts the scenario')
@@ -238,7 +240,6 @@ class SimNode(Node):
             if self._winch_held and abs(s.main_pulse_us - 1500.0) > NEUTRAL_TOLERANCE_US:
                 self._winch_held = False
                 self.plant.lock_winch(False)
-                self._sim_t0 = self.plant.t - (now - self._start_s)   # simulated time starts now
                 self.get_logger().info(f'winch unlocked, flight released at t = {self.plant.t:.2f} s: first '
                                        f'drive pulse {s.main_pulse_us:.1f} us')
             self.plant.set_pulses(s.main_pulse_us, s.storage_pulse_us)
