@@ -65,13 +65,33 @@ def _break_clock_longest(t, tension, active, settings) -> float:
     return longest
 
 
+def _counting_detections():
+    """Wrap PhaseMachine.update to count control steps with the stall / cable-break flags (false alarms here)."""
+    from kite_control.control import limits as L
+    from kite_control.control import phases as P
+    counts = {'stall_steps': 0, 'cable_break_steps': 0}
+    original = P.PhaseMachine.update
+
+    def update(self, *a, **k):
+        d = original(self, *a, **k)
+        counts['stall_steps'] += bool(self.limit_flags & L.LIMIT_STALL)
+        counts['cable_break_steps'] += bool(self.limit_flags & L.LIMIT_CABLE_BREAK)
+        return d
+    P.PhaseMachine.update = update
+    return counts, lambda: setattr(P.PhaseMachine, 'update', original)
+
+
 def episodes(duration_s: float) -> list:
     from kite_control.control.settings import ControllerSettings
     s = ControllerSettings()
     rows = []
     for scenario, overrides in RUNS:
         t0 = time.perf_counter()
-        r = run(scenario, duration_s, overrides, keep_trace=True)
+        counts, undo = _counting_detections()
+        try:
+            r = run(scenario, duration_s, overrides, keep_trace=True)
+        finally:
+            undo()
         tr = r.trace
         active = [m in CYCLING for m in tr['mode']]
         low_t = _episodes(tr['t'], [x < s.tension_margin_n for x in tr['est_tension']], active)
@@ -82,7 +102,8 @@ def episodes(duration_s: float) -> list:
             'final_mode': r.summary.get('final_mode'), 'last_reason': r.summary.get('last_transition_reason'),
             'low_tension_episodes': len(low_t), 'low_tension_longest_s': round(max(low_t, default=0.0), 2),
             'cable_break_clock_longest_s': round(_break_clock_longest(tr['t'], tr['est_tension'], active, s), 2),
-            'cable_break_time_s': s.cable_break_time_s,
+            'cable_break_time_s': s.cable_break_time_s, 'stall_flag_steps': counts['stall_steps'],
+            'cable_break_flag_steps': counts['cable_break_steps'],
             'low_airspeed_longest_s': {f'below_{v:g}_mps': round(max(e, default=0.0), 2) for v, e in slow.items()},
             'min_airspeed_mps': round(min((a for a, on in zip(tr['airspeed'], active, strict=True) if on),
                                           default=float('nan')), 2),
