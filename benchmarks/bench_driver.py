@@ -349,7 +349,23 @@ the bench stamps each command when it publishes it. The watchdog is a timer rese
 so it fires 101 ms after the last command was received instead of waiting for the next frame; the
 tail beyond that is scheduling delay of the driver process. tests/driver asserts the same bounds with
 a load allowance and prints the figure of each run.
-""" + render_load(r.get('auto_under_load'))
+""" + render_load(r.get('auto_under_load')) + render_runs(r.get('auto_under_load_runs', []))
+
+
+def render_runs(runs):
+    if not runs:
+        return ''
+    rows = '\n'.join(f"| {x['utc']} | {x['busy_loops']} x {x['duration_s']:g} s | "
+                     f"{x['loadavg_1min_range'][0]}-{x['loadavg_1min_range'][1]} | "
+                     f"{', '.join(f'{k} x{n}' for k, n in x['driver_faults_by_kind'].items()) or 'none'} |"
+                     for x in runs)
+    return f"""
+Every such run so far (the table above is the last):
+
+| run ended (UTC) | load | 1-min load average | driver faults |
+| --- | --- | --- | --- |
+{rows}
+"""
 
 
 def render_load(a):
@@ -397,7 +413,11 @@ def main():
     if '--auto-under-load' in sys.argv:       # merged into the figures of the last full run
         with open(OUT) as f:
             results = json.load(f)
-        results['auto_under_load'] = bench_auto_under_load()
+        run = bench_auto_under_load()
+        run['utc'] = time.strftime('%Y-%m-%d %H:%M', time.gmtime())
+        results['auto_under_load'] = run
+        results.setdefault('auto_under_load_runs', []).append(
+            {k: run[k] for k in ('utc', 'duration_s', 'busy_loops', 'loadavg_1min_range', 'driver_faults_by_kind')})
         with open(OUT, 'w') as f:
             json.dump(results, f, indent=2)
         with open(PERF_MD, 'w') as f:
@@ -410,8 +430,9 @@ def main():
         with open(OUT) as f:
             previous = json.load(f)
     results = {'core_in_process': bench_core()}
-    if 'auto_under_load' in previous:
-        results['auto_under_load'] = previous['auto_under_load']
+    for key in ('auto_under_load', 'auto_under_load_runs'):
+        if key in previous:
+            results[key] = previous[key]
     results.update(bench_process())
     results['machine'] = {'cpus': os.cpu_count(), 'loadavg_1min_before': round(load_before[0], 2),
                           'loadavg_1min_after': round(os.getloadavg()[0], 2)}
