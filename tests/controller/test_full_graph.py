@@ -35,7 +35,7 @@ def test_auto_generates_over_five_cycles_at_22_mps():
         start_node('kite_sim', 'sim', '-p', 'scenario:=thesis-6.4c', '-p', 'start_airborne:=true',
                    '-p', f'mavlink_url:=udpout:127.0.0.1:{port}'),
         start_node('kite_winch_driver', 'winch_driver', '-p', 'backend:=sim'),
-        start_node('kite_control', 'estimator', '-p', 'estimator:=kalman', '-p', f'gear_ratio:={GEAR}'),   # its default
+        start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', f'gear_ratio:={GEAR}'),
         start_node('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{port}'),
         # a short relay (95..115 m) so six cycles fit in ten minutes; set-points as thesis-6.4c but deploy 20 A:
         # at 25 A the estimate's lag puts the true current at 27 A and the 1122's noise trips the driver's
