@@ -138,3 +138,19 @@ def test_the_prediction_only_tightens_the_window():
     v, _, flags = lim.apply(-24.0, 0.0, inp)
     assert (v - KE * omega) / R == pytest.approx(-PEAK)     # the present speed's window binds, not the predicted
     assert flags & L.LIMIT_CURRENT_PEAK
+
+
+def test_measured_overcurrent_recentres_the_window_on_the_measured_back_emf():
+    """The estimate says 0.75 m/s, the drum runs at 1.0 m/s: 0 V brakes at 27 A, measured. The window then
+    also holds around V - R*i (eq 3.25), so the next command lets the current back under the set-point."""
+    lim = L.Limits(S)
+    k = S.winch_ratio_per_m
+    omega_est, omega_true = k * 0.75, k * 1.0
+    i_meas = (0.0 - KE * omega_true) / R                      # what 0 V does at the true speed
+    assert i_meas < -PEAK
+    v, _, flags = lim.apply(0.0, 0.0, L.LimitInput(250.0, omega_est, i_meas, 100.0, 24.0, True, False, 0.0, 0.0))
+    assert (v - KE * omega_true) / R == pytest.approx(-PEAK)  # at the true speed: back at the set-point
+    assert flags & L.LIMIT_CURRENT_PEAK
+    # under the set-point the measurement is not used (the estimate's window alone)
+    v, _, _ = lim.apply(0.0, 0.0, L.LimitInput(250.0, omega_est, -20.0, 100.0, 24.0, True, False, 0.0, 5.0))
+    assert (v - KE * omega_est) / R == pytest.approx(-PEAK)

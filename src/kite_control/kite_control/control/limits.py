@@ -17,7 +17,7 @@ Each rule clips the main drive voltage through the steady motor equation i = (V 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Tuple
+from typing import Optional, Tuple
 
 from kite_control.control.settings import ControllerSettings
 
@@ -45,6 +45,7 @@ class LimitInput:
     flying: bool              # a cycling mode (DEPLOY, RETRIEVE, AUTO, ADAPTIVE): tension rule applies
     launch: bool              # storage overdrive allowed
     motor_accel_radps2: float = 0.0   # estimated motor acceleration: predicts the back emf ahead
+    applied_voltage_v: Optional[float] = None   # main voltage applied now (with main_current_a: the back emf)
 
 
 class Limits:
@@ -96,10 +97,18 @@ class Limits:
         # the current window holds at the present and at the predicted speed (their intersection): the
         # prediction may only tighten it, since a window widened along an acceleration the motor itself
         # drives would feed that acceleration (measured: a drum run away at -30 A on reel-in)
+        # and, once the measured current is already past the set-point, at the back emf the measurement says
+        # (eq 3.25: K_e*omega = V - R*i), which does not wait for the encoder's speed estimate (measured: 0.25 m/s
+        # behind on the loaded laptop, +7 A)
         r_i = s.motor_resistance_ohm * i_lim
-        lo, hi = max(emf, emf_ahead) - r_i, min(emf, emf_ahead) + r_i
-        if lo > hi:                       # they disagree by more than the window: halfway between
-            lo = hi = 0.5 * (emf + emf_ahead)
+        emfs = [emf, emf_ahead]
+        emf_meas = None
+        if x.applied_voltage_v is not None and abs(x.main_current_a) > i_lim:
+            emf_meas = x.applied_voltage_v - s.motor_resistance_ohm * x.main_current_a
+            emfs.append(emf_meas)
+        lo, hi = max(emfs) - r_i, min(emfs) + r_i
+        if lo > hi:                       # they disagree by more than the window: trust the measurement
+            lo, hi = (emf_meas - r_i, emf_meas + r_i) if emf_meas is not None else (0.5 * (emf + emf_ahead),) * 2
         if main_v < lo or main_v > hi:
             flags |= i_flag
             main_v = min(max(main_v, lo), hi)

@@ -276,7 +276,7 @@ class PhaseMachine:
             x = L.LimitInput(state.cable_length_m, state.motor_speed_radps, state.main_current_a,
                              state.tension_n, state.battery_voltage_v, self.mode in FLYING_MODES
                              or (self.mode == MODE_FAULT and self._fault_hold), self.mode == MODE_LAUNCH,
-                             state.cable_accel_mps2 * s.winch_ratio_per_m)
+                             state.cable_accel_mps2 * s.winch_ratio_per_m, state.main_applied_voltage_v)
             main_v, storage_v, lim = self.limits.apply(main_v, storage_v, x)
             flags |= lim
             if self.mode in CYCLING_MODES:
