@@ -7,5 +7,6 @@ def stamp_to_s(stamp: Time) -> float:
 
 
 def s_to_stamp(t: float) -> Time:
-    sec = int(t // 1)
-    return Time(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1_000_000_000)
+    # round to whole nanoseconds first: 1001.9999999999999 s is 1002 s 0 ns, not 1001 s 0 ns
+    sec, nanosec = divmod(int(round(t * 1e9)), 1_000_000_000)
+    return Time(sec=sec, nanosec=nanosec)
