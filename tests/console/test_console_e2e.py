@@ -96,11 +96,10 @@ def graph():
     g.port, g.net_port = free_port(), free_port()
     try:
         g.start('kite_sim', 'sim', '-p', f'mavlink_url:=udpout:127.0.0.1:{mav}')
-        # Launch draws the Sabertooth's peak current (beyond the 1122's 30 A span); trip limits at the
-        # ends of their ranges keep the drive running long enough to be stopped by the E-STOP rather
-        # than by its own trip.
+        # Trip limits at the ends of their ranges keep the drive running until the E-STOP stops it (the
+        # test is about the page's E-STOP, not the driver's own trips: tests/driver has those).
         g.driver = g.start('kite_winch_driver', 'winch_driver', '-p', 'main_peak_current_a:=50.0',
-                           '-p', 'main_peak_hold_s:=1.0', '-p', 'main_i2t_limit_a2s:=100000.0',
+                           '-p', 'main_peak_readings:=25',
                            '-p', 'current_ratio_min:=0.0', '-p', 'current_ratio_max:=1.0',
                            '-p', 'encoder_stale_s:=5.0', '-p', 'watchdog_timeout_s:=0.5')
         g.start('kite_control', 'estimator')
