@@ -44,10 +44,7 @@ def test_auto_generates_over_five_cycles_at_22_mps():
                    '-p', 'cable_min_m:=95.0', '-p', 'cable_max_m:=115.0',
                    '-p', 'deploy_current_a:=20.0', '-p', 'retrieve_current_a:=3.0',
                    '-p', 'pitch_retrieve_rad:=-0.0524', '-p', 'storage_current_a:=0.0',
-                   '-p', 'estimate_timeout_s:=1.5',   # a loaded test machine
-                   # 5 A under the driver's 29 A, not 3: at 3 A the true current reached 30.4 A in the first
-                   # reel-out under load 5.6 and tripped the driver (11:09, docs/perf/controller_graph.md)
-                   '-p', 'main_current_margin_a:=5.0'),
+                   '-p', 'estimate_timeout_s:=1.5'),   # a loaded test machine
     ]
     seen = {'faults': 0, 'fault_times': [], 'max_true_current_a': 0.0, 'first_drive_t': None,
             'fault_modes': []}
