@@ -6,9 +6,11 @@ driver's watchdog fired 40 ms late and the controller missed 1.4 % of its 20 ms 
 throttling (sched_rt_runtime_us, 95 % by default) keeps a runaway from locking the machine.
 
 Plain Python, no rclpy. Called from the thread that will spin the node's executor: that thread and
-those it starts later inherit the policy; the DDS threads stay as they are (putting them at
-SCHED_FIFO too measured no better for the sim: docs/perf/sim_node.md). Needs root or CAP_SYS_NICE;
-refused, the node runs on normally and says so.
+those it starts later inherit the policy. With all_threads the threads already running get it too:
+the DDS receive threads, which deliver a command to the driver (under four busy loops, commands
+reached a driver whose DDS threads ran SCHED_OTHER up to 113 ms apart: docs/perf/driver.md). For
+the sim's stepping, all threads measured no better (docs/perf/sim_node.md). Needs root or
+CAP_SYS_NICE; refused, the node runs on normally and says so.
 """
 from __future__ import annotations
 
@@ -26,8 +28,16 @@ def realtime_spec(default: int) -> ParamSpec:
                      read_only=True)
 
 
-def request_realtime(priority: int) -> str:
-    """Put the calling thread (and those it starts) under SCHED_FIFO at priority (1-99; 0: leave as is).
+def _threads() -> list:
+    try:
+        return [int(t) for t in os.listdir('/proc/self/task')]
+    except OSError:
+        return [0]
+
+
+def request_realtime(priority: int, all_threads: bool = False) -> str:
+    """Put the calling thread (and those it starts) under SCHED_FIFO at priority (1-99; 0: leave as is);
+    all_threads: every thread of the process now running as well.
 
     Returns a one-line description of the scheduling obtained, for the log and /diagnostics.
     """
@@ -36,10 +46,11 @@ def request_realtime(priority: int) -> str:
     if priority > MAX_PRIORITY:
         raise ValueError(f'realtime priority {priority} is out of range: allowed [0, {MAX_PRIORITY}]')
     try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))  # Linux: this thread
+        for tid in (_threads() if all_threads else [0]):
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))  # Linux: per thread
     except (PermissionError, OSError) as exc:
         return f'SCHED_FIFO {priority} refused ({exc.strerror}): normal scheduling'
-    return f'SCHED_FIFO {priority}'
+    return f'SCHED_FIFO {priority}' + (' (all threads)' if all_threads else '')
 
 
 def current_policy() -> str:

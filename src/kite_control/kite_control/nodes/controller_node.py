@@ -61,7 +61,7 @@ class ControllerNode(Node):
     def __init__(self):
         super().__init__('controller')
         self.params = ParamTable(self, param_specs() + NODE_SPECS, on_change=self._on_params)
-        self.scheduling = request_realtime(self.params['realtime_priority'])   # the 50 Hz deadline
+        self.scheduling = request_realtime(self.params['realtime_priority'], all_threads=True)   # the 50 Hz deadline
         self.get_logger().info(f'scheduling: {self.scheduling}')
         self.add_on_set_parameters_callback(self._check_relations)   # runs before the table's range check
         settings = ControllerSettings().with_values({s.name: self.params[s.name] for s in param_specs()}) \

@@ -72,7 +72,7 @@ class EstimatorNode(Node):
     def __init__(self):
         super().__init__('estimator')
         self.params = ParamTable(self, WINCH_SPECS + SETTING_SPECS, on_change=lambda _c: self._build())
-        self.scheduling = request_realtime(self.params['realtime_priority'])   # keeps up with every sample
+        self.scheduling = request_realtime(self.params['realtime_priority'], all_threads=True)  # every sample
         self.get_logger().info(f'scheduling: {self.scheduling}')
         self._pub = self.create_publisher(WinchState, '/winch/state', STREAM)
         self._sub = self.create_subscription(WinchSensors, '/winch/sensors', self._on_wake, STREAM)

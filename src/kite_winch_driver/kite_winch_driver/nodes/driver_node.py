@@ -56,7 +56,7 @@ class WinchDriver(LifecycleNode):
         specs = [replace(p, choices=tuple(sorted(set(p.choices) | set(available())))) if p.name == 'backend' else p
                  for p in DRIVER_PARAMS]
         self.params = ParamTable(self, specs + _backend_params(), on_change=self._on_params)
-        self.scheduling = request_realtime(self.params['realtime_priority'])
+        self.scheduling = request_realtime(self.params['realtime_priority'], all_threads=True)
         self.get_logger().info(f'scheduling: {self.scheduling}')
         self.core: Optional[DriverCore] = None
         self.backend_error = ''
