@@ -33,10 +33,13 @@ L, LD, PHI, PHID, TH, THD, QW, QX, QY, QZ, P, Q, R, S, SD, IM, IS, IPI, IRI, EME
 NSTATE = 23
 
 FAULTS = {'encoder_dropout': 1, 'stuck_main_current': 2, 'battery_sag': 4, 'link_loss': 8, 'gust': 16,
-          'cable_break': 32, 'stall': 64, 'storage_overspeed': 128}
+          'cable_break': 32, 'stall': 64, 'storage_overspeed': 128, 'drum_jam': 256, 'sensor_wire': 512,
+          'analog_detach': 1024}
 DEFAULT_SAG_V = 5.0                 # battery_sag with value 0: ~20 % of 25 V
 DEFAULT_STALL_PITCH_RAD = 0.7       # stall fault with value 0: pitch up 40 deg
 OVERSPEED_FACTOR = 1.3              # storage_overspeed with value 0: 1.3 x its 12 V free speed
+BROKEN_WIRE_RATIO = 0.0             # sensor_wire with value 0: a broken signal wire; the InterfaceKit input's
+#                                     pull-down reads ~0 V (assumed: the Phidgets pages give no figure)
 MIN_DISTANCE_M = 1.0                # glider closer than this to the winch: it hit the winch (crash)
 
 
@@ -85,6 +88,8 @@ class Plant:
         self.engaged = False
         self.t = 0.0
         self.winch_locked = False
+        self.drum_jammed = False            # drum_jam fault: the capstan cannot turn (independent of lock_winch)
+        self.wire_ratio: Optional[float] = None   # sensor_wire fault: what the main 1122's input reads
         self._aux = None
         self._k1, self._k1_inputs = None, None
         self._ground_start(float(g['ground_length_m']))
@@ -194,6 +199,9 @@ class Plant:
         if not (math.isfinite(value) and math.isfinite(duration_s)) or duration_s < 0:
             raise ValueError(f'fault {name}: value {value!r} and duration_s {duration_s!r} must be finite, '
                              'duration_s >= 0')
+        if name == 'sensor_wire' and active and not 0.0 <= value <= 1.0:
+            raise ValueError(f'fault sensor_wire: value {value!r} is not a voltage ratio the InterfaceKit can '
+                             'report, [0, 1] (0: a broken wire, 1: shorted to +5 V)')
         bit = FAULTS[name]
         if active:
             self.faults |= bit
@@ -222,8 +230,27 @@ class Plant:
         elif name == 'storage_overspeed':
             free = self.winch.params.storage.v_max_v / self.winch.params.storage.k_e_vs_per_rad
             self.storage_slip = -(value or OVERSPEED_FACTOR * free) if active else None
+        elif name == 'drum_jam':
+            self._jam(active)
+        elif name == 'sensor_wire':
+            self.wire_ratio = (value or BROKEN_WIRE_RATIO) if active else None
         self._aux = None
         return self.faults
+
+    def _jam(self, jammed: bool) -> None:
+        """The capstan seizes: the drum stops at once (its speed, and the glider's along a taut tether, to 0)
+        and stays still; the main motor then has no back emf and draws V/R (eq 3.27 with w = 0)."""
+        self.drum_jammed = bool(jammed)
+        if jammed:
+            self.x[SD] = 0.0
+            if self.tether == TAUT:
+                self.x[LD] = 0.0
+
+    @property
+    def analog_attached(self) -> bool:
+        """False while the analog_detach fault holds: the InterfaceKit is off the USB (no readings reach the
+        driver; the plant still computes them)."""
+        return not self.faults & FAULTS['analog_detach']
 
     # ---------------------------------------------------------------- dynamics
     def _deriv(self, t: float, x: List[float], dm: float, ds: float, lim_m: float, lim_s: float,
@@ -287,7 +314,7 @@ class Plant:
         cp, sp, ct, st = cos(phi), sin(phi), cos(th), sin(th)
         if self.crashed:
             dx = [0.0] * NSTATE
-            sdd = f_w / mass_w
+            sdd = 0.0 if self.drum_jammed else f_w / mass_w
             dx[S], dx[SD], dx[IM], dx[IS], dx[EELEC] = sd, sdd, dim, dis, -(vm * im + vs * i_s)
             dx[ECU], dx[EFR] = p_cu, p_fr
             aux = None
@@ -332,7 +359,7 @@ class Plant:
         f_phi = -fpx * sp * st + fpy * cp - fpz * sp * ct
         f_th = fpx * ct - fpz * st
         cent = ln * (phid * phid + thd * thd * cp * cp)                       # eq 3.21
-        if taut and self.winch_locked:
+        if taut and (self.winch_locked or self.drum_jammed):
             ldd = sdd = 0.0                                                  # fixed tether: l constant
             tension = f_r + m * cent
         elif taut:
@@ -342,7 +369,7 @@ class Plant:
         else:
             ldd = f_r / m + cent
             tension = 0.0
-            sdd = f_w / mass_w
+            sdd = 0.0 if self.drum_jammed else f_w / mass_w
         phidd = f_phi / (m * ln) - 2.0 * ld * phid / ln - thd * thd * sp * cp  # eq 3.21
         thdd = f_th / (m * ln * cp) - 2.0 * ld * thd / ln + 2.0 * phid * thd * sp / cp
         thdd_free = thdd
@@ -408,10 +435,14 @@ class Plant:
         elif self.tether == SLACK and not self.crashed and x[L] >= x[S] and x[LD] >= x[SD]:
             m = self.glider.mass_kg + self.cable_kpm * x[L]
             mw = self.winch.mass_kg
-            v = jerk_speed(m, x[LD], mw, x[SD])
+            # a jammed drum does not give: the glider stops dead at the taut tether
+            v = 0.0 if self.drum_jammed else jerk_speed(m, x[LD], mw, x[SD])
             x[EMECH] += 0.5 * mw * (v * v - x[SD] * x[SD])   # work of the impulsive tension on the winch
             x[LD] = x[SD] = v
-            x[S] = x[L]
+            if self.drum_jammed:
+                x[L] = x[S]      # the glider, not the seized drum, gives: no cable paid out by the catch
+            else:
+                x[S] = x[L]
             self.tether, changed = TAUT, True
             self.log.set(t, ev.EVENT_SLACK, False)
         stall = (not self.on_ground and not self.crashed and self.aero_on and aux['va'] < ev.STALL_AIRSPEED_MPS)
@@ -505,7 +536,10 @@ class Plant:
     def analog(self) -> AnalogReading:
         """The InterfaceKit's analog inputs now (noise drawn per call)."""
         a = self._current_aux()
-        return self.analog_sensors.read(a['im'], a['i_s'], a['vb'])
+        reading = self.analog_sensors.read(a['im'], a['i_s'], a['vb'])
+        if self.wire_ratio is not None:      # the wire, not the sensor, sets the input: no noise
+            reading = reading._replace(main_current_ratio=self.wire_ratio)
+        return reading
 
     def truth(self) -> Truth:
         a, x = self._current_aux(), self.x

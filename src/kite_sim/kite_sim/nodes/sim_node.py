@@ -79,6 +79,9 @@ FAULT_NAMES = {
     SimFault.Request.FAULT_CABLE_BREAK: 'cable_break',
     SimFault.Request.FAULT_STALL: 'stall',
     SimFault.Request.FAULT_STORAGE_OVERSPEED: 'storage_overspeed',
+    SimFault.Request.FAULT_DRUM_JAM: 'drum_jam',
+    SimFault.Request.FAULT_SENSOR_WIRE: 'sensor_wire',
+    SimFault.Request.FAULT_ANALOG_DETACH: 'analog_detach',
 }
 
 
@@ -106,7 +109,8 @@ class SimNode(Node):
         self._servo_rx_s = -math.inf
         self._winch_held = False    # airborne start: winch locked until the controller drives it
         self._held_report_s = -math.inf
-        self._counts = {'encoder': 0, 'analog': 0, 'truth': 0, 'servo': 0, 'servo_refused': 0, 'resets': 0}
+        self._counts = {'encoder': 0, 'analog': 0, 'analog_withheld': 0, 'truth': 0, 'servo': 0, 'servo_refused': 0,
+                        'resets': 0}
         self._start_s = time.monotonic()
         self._sim_t0 = 0.0
         self._work_max_s = {}
@@ -275,6 +279,10 @@ class SimNode(Node):
             return
         t0 = time.monotonic()
         a = self.plant.analog()
+        # analog_detach: the InterfaceKit is off the USB (read anyway: the noise sequence stays undisturbed)
+        if not getattr(self.plant, 'analog_attached', True):
+            self._counts['analog_withheld'] += 1
+            return
         self.pub_analog.publish(HwAnalog(header=self._header(), main_current_ratio=float(a.main_current_ratio),
                                          storage_current_ratio=float(a.storage_current_ratio),
                                          battery_sensor_v=float(a.battery_sensor_v)))
@@ -358,7 +366,8 @@ class SimNode(Node):
         values = dict(self.schedule.summary())
         values.update({f'{k}_callback_max_ms': round(v * 1e3, 2) for k, v in self._work_max_s.items()})
         values.update({'encoder_events_published': self._counts['encoder'],
-                       'analog_published': self._counts['analog'], 'truth_published': self._counts['truth'],
+                       'analog_published': self._counts['analog'],
+                       'analog_withheld': self._counts['analog_withheld'], 'truth_published': self._counts['truth'],
                        'servo_received': self._counts['servo'], 'servo_refused': self._counts['servo_refused'],
                        'resets': self._counts['resets'], 'winch_held': self._winch_held})
         c = self.emulator.counters
