@@ -202,6 +202,12 @@ class ControllerNode(Node):
         fresh = ctx.state is not None and t_cmd - ctx.state.t_s < self.pm.settings.estimate_timeout_s
         if self._state_stamp_s and fresh:
             self._latency_s.append((t_cmd, t_cmd - self._state_stamp_s))
+        # keep only the timing window: memory stays flat over an hour (the cap alone grew 9 MB in 20 min)
+        since = t_cmd - self.params['timing_window_s']
+        while self._cmd_times and self._cmd_times[0] < since:
+            self._cmd_times.popleft()
+        while self._latency_s and self._latency_s[0][0] < since:
+            self._latency_s.popleft()
 
     def _on_set_mode(self, req: SetMode.Request, res: SetMode.Response) -> SetMode.Response:
         ok, reason = self.pm.request_mode(int(req.mode), self._ctx())
