@@ -1,7 +1,13 @@
 """The driver (sim backend) with the real kite_sim `sim` node: watchdog, e-stop and trips via fault injection.
 
+Every trip of issue 4 goes through a sim fault here: encoder dropout, battery sag, storage overspeed and a stuck
+main current sensor (test_sim_fault_injection_trips_the_driver); the main-current peak and I^2t trips (a jammed
+drum), the out-of-range sensor (a broken or shorted 1122 signal wire) and the device detach (the InterfaceKit
+off the USB) in test_winch_faults_trip_the_driver.
+
 Skipped if the sim node does not come up. The sim's MAVLink goes to a port nobody listens on.
 """
+import math
 import os
 import re
 import signal
@@ -9,6 +15,7 @@ import sys
 import time
 
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
 
 sys.path.insert(0, os.path.dirname(__file__))
 
@@ -36,6 +43,7 @@ def rig():
     w.subscribe(SimTruth, '/sim/truth', keep=5000)
     w.subscribe(WinchSensors, '/winch/sensors', keep=5000)
     w.subscribe(WinchCommand, '/winch/command', keep=500)
+    w.subscribe(DiagnosticArray, '/diagnostics', keep=2000)
     procs = []
 
     def start(*driver_params, commander=True):
@@ -158,3 +166,107 @@ def test_sim_fault_injection_trips_the_driver(rig):
         print(f'{name}: driver fault after {stamp_to_s(sensors.header.stamp) - t0:.2f} s')
         resp = w.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=fault, active=False), 10.0)
         assert resp.success, resp.message
+
+
+WINCH_FAULTS = [
+    # (case, sim fault, value, commanded main V, driver fault bit, words in the cause, main current band at the
+    # trip: the largest |reading| from the injection to the trip, A)
+    # a jammed drum has no back emf: 6 V / 0.177 ohm = 34 A, above the 29 A peak (4 readings)
+    ('drum_jam_peak', SimFault.Request.FAULT_DRUM_JAM, 0.0, 6.0, WinchSensors.FAULT_MAIN_OVERCURRENT,
+     'peak for', (29.0, 50.0)),
+    # 3 V: 17 A, under the peak but over the 12.5 A continuous rating: the I^2t trip (1 s thermal time constant)
+    ('drum_jam_i2t', SimFault.Request.FAULT_DRUM_JAM, 0.0, 3.0, WinchSensors.FAULT_MAIN_OVERCURRENT,
+     'I^2t', (12.5, 29.0)),
+    # a broken signal wire reads 0 (the sim's default), one shorted to the +5 V pin reads 1
+    ('sensor_wire_broken', SimFault.Request.FAULT_SENSOR_WIRE, 0.0, 6.0, WinchSensors.FAULT_SENSOR_RANGE,
+     'main current sensor (1122) voltage ratio = 0.0 outside', None),
+    ('sensor_wire_shorted', SimFault.Request.FAULT_SENSOR_WIRE, 1.0, 6.0, WinchSensors.FAULT_SENSOR_RANGE,
+     'main current sensor (1122) voltage ratio = 1.0 outside', None),
+    ('analog_detach', SimFault.Request.FAULT_ANALOG_DETACH, 0.0, 6.0, WinchSensors.FAULT_DEVICE_DETACHED,
+     'no analog sensor reading', None),
+]
+WINCH_FAULT_DRIVER_PARAMS = (
+    'main_thermal_time_constant_s:=1.0',   # I^2t within a second (900 s by default)
+    'encoder_stale_current_a:=20.0',       # a jammed drum also silences the encoder: keep that trip out of the
+    #                                        I^2t case (at 3 A it trips after 0.25 s, before the I^2t)
+    # the 1122's valid band for these cases: +-36.4 A. With the driver's default [0, 1] a broken wire's 0.0
+    # reads as the -37.9 A rail and trips the peak after 4 readings instead (test_driver_trips.py,
+    # main_at_sensor_rail): neutral either way
+    'current_ratio_min:=0.02', 'current_ratio_max:=0.98',
+)
+
+
+def driver_status(w, after, where):
+    for arr in reversed(w.messages['/diagnostics']):
+        if stamp_to_s(arr.header.stamp) < after:
+            break
+        for s in arr.status:
+            if s.name == '/winch_driver' and where(s):
+                return s
+    return None
+
+
+def driver_rms_a(w, after):
+    """The driver's I^2t state (RMS current, A) from its latest /diagnostics at or after `after`; inf if none."""
+    st = driver_status(w, after, lambda s: any(kv.key == 'main_rms_current_a' for kv in s.values))
+    return float(next(kv.value for kv in st.values if kv.key == 'main_rms_current_a')) if st else math.inf
+
+
+def test_winch_faults_trip_the_driver(rig):
+    """Drum jam (peak, I^2t), broken/shorted 1122 wire, InterfaceKit detach: each injected in the sim, the
+    driver's fault bit on /winch/sensors, its cause on /diagnostics, neutral pulses received by the sim."""
+    w, start = rig
+    procs, cmd = start(*WINCH_FAULT_DRIVER_PARAMS)
+    driver = procs[1]
+    assert w.wait_for_message('/winch/sensors', 30.0, lambda m: m.encoder_events > 5), driver.output()[-2000:]
+    for name, fault, value, main_v, bit, words, band in WINCH_FAULTS:
+        cmd.main_v, cmd.storage_v = main_v, 0.0
+        t_rearm = time.time()
+        # a re-arm is refused while the motor is still hot or the analog readings have not resumed: retried
+        assert w.wait_for(lambda: w.call(EStop, '/winch_driver/estop', EStop.Request(rearm=True, origin='test'),
+                                         10.0).success, 20.0), name
+        assert w.wait_for_message('/winch/sensors', 30.0, lambda m, v=main_v, t1=t_rearm: m.fault_flags == 0
+                                  and stamp_to_s(m.header.stamp) >= t1
+                                  and abs(m.main_applied_voltage_v - v) < 0.5), \
+            f'{name}: driver not following\n' + driver.output()[-2000:]
+        # each case from a cool motor (the 1 s I^2t state after a 34 A peak is near the re-arm limit): a warm
+        # start would let the I^2t pre-empt the peak count, and shorten the I^2t case
+        t_cool = time.time()
+        assert w.wait_for(lambda t1=t_cool: driver_rms_a(w, t1) < 3.0, 20.0), f'{name}: motor not cooling'
+        t0 = time.time()
+        resp = w.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=fault, active=True, value=value), 10.0)
+        assert resp.success and resp.active_faults & fault, resp.message
+        applied = w.wait_for_message('/sim/truth', 5.0, lambda m, f=fault, t1=t0: m.active_faults & f
+                                     and stamp_to_s(m.header.stamp) >= t1)
+        assert applied is not None
+        sensors = w.wait_for_message('/winch/sensors', 10.0, lambda m, b=bit, t1=t0: m.fault_flags & b
+                                     and stamp_to_s(m.header.stamp) >= t1)
+        assert sensors is not None, f'{name}: no trip\n' + driver.output()[-2000:]
+        t_fault = stamp_to_s(sensors.header.stamp)
+        truth = truth_pulse(w, 1500.0, 5.0, after=t0)
+        assert truth is not None, f'{name}: the sim did not get neutral'
+        assert truth.active_faults & fault
+        servo = next((m for m in w.messages['/hw/servo'] if stamp_to_s(m.header.stamp) >= t0
+                      and m.main_pulse_us == 1500.0 and m.storage_pulse_us == 1500.0), None)
+        assert servo is not None
+        status = w.wait_for(lambda b=words, t1=t0: driver_status(w, t1, lambda st: b in st.message) is not None, 5.0)
+        assert status, (name, [s.message for a in w.messages['/diagnostics'][-5:] for s in a.status])
+        extra = ''
+        if band is not None:
+            peak = max(abs(m.main_current_a) for m in w.messages['/winch/sensors']
+                       if t0 <= stamp_to_s(m.header.stamp) <= t_fault)
+            assert band[0] < peak < band[1], (name, peak)
+            extra = f' (main current up to {peak:.1f} A'
+            if peak < 29.0:   # the heating model from cold: t = -tau ln(1 - I_cont^2 / i^2)
+                extra += f'; I^2t from cold at that current: {-1.0 * math.log(1.0 - 12.5 ** 2 / peak ** 2):.3f} s'
+            extra += ')'
+
+        if fault == SimFault.Request.FAULT_DRUM_JAM:
+            assert abs(truth.cable_speed_mps) < 1e-9           # the drum is held
+        received = stamp_to_s(truth.header.stamp) - truth.pulse_age_s - t0
+        print(f'{name}: injection request -> in effect in the sim <= {stamp_to_s(applied.header.stamp) - t0:.3f} s, '
+              f'-> driver fault {t_fault - t0:.3f} s, -> neutral frame {stamp_to_s(servo.header.stamp) - t0:.3f} s, '
+              f'-> neutral received by the sim <= {received:.3f} s{extra}')
+        resp = w.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=fault, active=False), 10.0)
+        assert resp.success and not resp.active_faults & fault, resp.message
+    assert driver.alive() and procs[0].alive()
