@@ -11,7 +11,8 @@ from kite_control.control.settings import ControllerSettings
 
 # pinned so the tests do not move with the defaults
 S = ControllerSettings().with_values({'cable_min_m': 200.0, 'cable_max_m': 300.0, 'cable_hard_min_m': 100.0,
-                                     'cable_hard_max_m': 450.0, 'launch_max_cable_m': 150.0})
+                                     'cable_hard_max_m': 450.0, 'launch_max_cable_m': 150.0,
+                                     'adaptive_cable_max_m': 0.0})
 
 
 def machine(t=0.0, **kw):
@@ -219,7 +220,8 @@ def test_adaptive_reel_out_law_is_c_v_squared():
 
 
 def test_adaptive_reel_in_brakes_first_then_holds_speed_and_trims_pitch():
-    pm = machine(length=290.0)
+    pm = P.PhaseMachine(S.with_values({'adaptive_reel_in_airspeed_gain_rad_per_m': 0.0}))   # the tension trim alone
+    pm.update(0.0, state(length=290.0), glider())
     assert pm.request_mode(P.MODE_ADAPTIVE)[0]
     t = 0.02
     pm.update(t, state(t=t, length=301.0, speed=3.0), glider(t=t))      # relay: reel-in
@@ -242,6 +244,45 @@ def test_adaptive_reel_in_brakes_first_then_holds_speed_and_trims_pitch():
         t += 0.02
         pm.update(t, state(t=t, length=250.0, speed=-4.5, tension=2.0), glider(t=t))
     assert pm.adaptive.pitch_in_rad > pitches[-1]
+
+
+def _reel_in_pitch(settings, airspeed, seconds=4.0):
+    pm = P.PhaseMachine(settings)
+    pm.update(0.0, state(length=290.0), glider(airspeed=airspeed))
+    assert pm.request_mode(P.MODE_ADAPTIVE)[0]
+    t = 0.02
+    pm.update(t, state(t=t, length=301.0, speed=-1.0), glider(t=t, airspeed=airspeed))     # relay: reel-in
+    start = pm.adaptive.pitch_in_rad
+    for _ in range(int(seconds / 0.02)):    # tension on its target: only the airspeed trims the pitch
+        t += 0.02
+        pm.update(t, state(t=t, length=250.0, speed=-4.5, tension=settings.adaptive_retrieve_tension_n),
+                  glider(t=t, airspeed=airspeed))
+    return start, pm.adaptive.pitch_in_rad, pm.adaptive.wind.wind_mps
+
+
+def test_adaptive_reel_in_pitch_rises_while_the_glider_is_faster_than_the_wind():
+    # the along-tether wind estimate reads v_a - |v| cos(beta) while reeling in at |v| = 4.5 m/s, so the
+    # sign of the trim is that of |v| cos(beta) - offset
+    start, up, wind = _reel_in_pitch(S.with_values({'adaptive_reel_in_airspeed_offset_mps': 2.0}), 30.0)
+    assert 30.0 > wind + 2.0 and up > start             # faster than wind + offset: nose up
+    start, down, wind = _reel_in_pitch(S.with_values({'adaptive_reel_in_airspeed_offset_mps': 8.0}), 30.0)
+    assert 30.0 < wind + 8.0 and down < start           # slower: nose down
+    off = S.with_values({'adaptive_reel_in_airspeed_gain_rad_per_m': 0.0})
+    start, same, _ = _reel_in_pitch(off, 32.0)
+    assert same == pytest.approx(start)                 # gain 0: the tension trim alone, here on target
+
+
+def test_adaptive_relay_reels_out_to_its_own_length_auto_to_cable_max():
+    s = S.with_values({'adaptive_cable_max_m': 260.0})
+    for mode, phase, reported in ((P.MODE_ADAPTIVE, PHASE_REEL_IN, 260.0), (P.MODE_AUTO, PHASE_REEL_OUT, 300.0)):
+        pm = P.PhaseMachine(s)
+        pm.update(0.0, state(length=220.0), glider())
+        assert pm.request_mode(mode)[0] and pm.phase == PHASE_REEL_OUT
+        pm.update(0.02, state(t=0.02, length=270.0, speed=2.0), glider(t=0.02))
+        assert pm.phase == phase and pm.status()['cable_max_m'] == reported
+    with pytest.raises(ValueError, match='adaptive_cable_max_m 460 must be above cable_min_m 200 and not exceed '
+                                         'cable_hard_max_m 450'):
+        S.with_values({'adaptive_cable_max_m': 460.0})
 
 
 def test_adaptive_pitch_is_slew_limited():

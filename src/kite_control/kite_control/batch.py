@@ -86,6 +86,7 @@ def run(scenario_name: str, duration_s: Optional[float] = None, overrides: Seque
     events_seen = 0
     slack_s = 0.0
     aero_out_s, max_alpha = 0.0, -math.inf
+    i2_s, cycling_s = 0.0, 0.0          # main current squared over the cycling time: the rms the motor sees
     last_count: Optional[int] = None
     last_event_t = plant.t
     glider: Optional[GliderInfo] = None
@@ -144,6 +145,8 @@ def run(scenario_name: str, duration_s: Optional[float] = None, overrides: Seque
             if not truth.aero_in_range:
                 aero_out_s += dt
             max_alpha = max(max_alpha, truth.alpha_rad)
+            i2_s += truth.main_current_a ** 2 * dt
+            cycling_s += dt
             min_tension = min(min_tension, truth.tension_n)
             cable_min = min(cable_min, truth.cable_length_m)
             cable_max = max(cable_max, truth.cable_length_m)
@@ -168,6 +171,7 @@ def run(scenario_name: str, duration_s: Optional[float] = None, overrides: Seque
         'crashed': bool(events_seen & EVENT_CRASH), 'stalled': bool(events_seen & EVENT_STALL),
         'slack': bool(events_seen & EVENT_SLACK), 'slack_time_s': slack_s,
         'aero_out_of_range_s': aero_out_s,
+        'main_current_rms_a': math.sqrt(i2_s / cycling_s) if cycling_s > 0 else None,
         'max_alpha_deg': math.degrees(max_alpha) if math.isfinite(max_alpha) else None,
         'cable_min_m': cable_min if math.isfinite(cable_min) else None,
         'cable_max_m': cable_max if math.isfinite(cable_max) else None,

@@ -188,9 +188,14 @@ class PhaseMachine:
         self.phase = PHASE_NONE
         self._reset_loops(t_s)
         if mode in CYCLING_MODES and self._ctx.state is not None:
+            self.relay.cable_max_m = self._relay_max(mode)
             self.phase = self.relay.start(self._ctx.state.cable_length_m)
         g = self._ctx.glider
         self._pitch_base = g.pitch_rad if g is not None else None
+
+    def _relay_max(self, mode: int) -> float:
+        s = self.settings
+        return s.adaptive_cable_max_m if mode == MODE_ADAPTIVE and s.adaptive_cable_max_m > 0.0 else s.cable_max_m
 
     def _reset_loops(self, t_s: float) -> None:
         self.storage_loop.reset()
@@ -321,7 +326,8 @@ class PhaseMachine:
             return self._deploy(st, s.deploy_current_a), self._storage(st, dt), s.pitch_deploy_rad
         if mode == MODE_RETRIEVE:
             return self._retrieve(st, dt, s.retrieve_current_a), self._storage(st, dt), s.pitch_retrieve_rad
-        # AUTO / ADAPTIVE: the relay of Figure 6.1
+        # AUTO / ADAPTIVE: the relay of Figure 6.1 (ADAPTIVE reels out to its own length)
+        self.relay.cable_max_m = self._relay_max(mode)
         phase = self.relay.update(st.cable_length_m)
         if mode == MODE_ADAPTIVE and s.adaptive_speed_lead_s > 0.0:
             # the estimate lags (the lag filters' delay); its acceleration extrapolates the speed
@@ -409,7 +415,7 @@ class PhaseMachine:
             'time_in_mode_s': self.time_in_mode_s,
             'deploy_current_a': self.deploy_current_now_a, 'retrieve_current_a': self.retrieve_current_now_a,
             'storage_current_a': s.storage_current_a, 'launch_time_s': s.launch_time_s,
-            'cable_min_m': s.cable_min_m, 'cable_max_m': s.cable_max_m,
+            'cable_min_m': s.cable_min_m, 'cable_max_m': self._relay_max(self.mode),
             'pitch_deploy_rad': self.pitch_deploy_now_rad, 'pitch_retrieve_rad': self.pitch_retrieve_now_rad,
             'pitch_setpoint_rad': self.demand.pitch_setpoint_rad,
             'main_voltage_cmd_v': self.demand.main_voltage_v, 'storage_voltage_cmd_v': self.demand.storage_voltage_v,

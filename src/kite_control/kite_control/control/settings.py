@@ -73,6 +73,10 @@ class ControllerSettings:
     adaptive_tension_per_speed2: float = _f(9.0, 'ADAPTIVE reel-out law T = c*v^2: c, N*s^2/m^2', 0.1, 100.0)
     adaptive_min_current_a: float = _f(2.0, 'ADAPTIVE lowest main current magnitude, A', 0.0, 40.0)
     adaptive_reel_in_speed_mps: float = _f(4.5, 'ADAPTIVE reel-in speed target, m/s', 0.1, 20.0)
+    adaptive_reel_in_airspeed_gain_rad_per_m: float = _f(0.005, 'ADAPTIVE reel-in pitch trim per m/s of airspeed above '
+                                                         'the estimated wind (+ offset) per s, rad/m', 0.0, 1.0)
+    adaptive_reel_in_airspeed_offset_mps: float = _f(4.0, 'ADAPTIVE reel-in airspeed target relative to the '
+                                                     'estimated wind, m/s', -20.0, 20.0)
     adaptive_reel_in_current_max_a: float = _f(10.0, 'ADAPTIVE highest reel-in current, A', 0.0, 40.0)
     adaptive_speed_kp_a_per_mps: float = _f(3.0, 'ADAPTIVE reel-in speed loop gain, A per m/s', 0.0, 100.0)
     adaptive_speed_ki_a_per_m: float = _f(3.0, 'ADAPTIVE reel-in speed loop integral gain, A per m', 0.0, 100.0)
@@ -99,6 +103,8 @@ class ControllerSettings:
     adaptive_pitch_min_rad: float = _f(-6 * DEG, 'ADAPTIVE lowest pitch set-point, rad', -0.5, 0.6)
     adaptive_min_altitude_m: float = _f(25.0, 'ADAPTIVE: below this height the reel-in pitch is raised, m',
                                         0.0, 500.0)
+    adaptive_cable_max_m: float = _f(250.0, 'ADAPTIVE relay: reel-in once the cable reaches this (in place of '
+                                     'cable_max_m; 0: cable_max_m), m', 0.0, 2000.0)
     adaptive_wind_default_mps: float = _f(22.0, 'ADAPTIVE wind assumed until estimated, m/s', 0.0, 60.0)
     # safety (limits.py, supervision.py): appended here, owned with the safe-reactions table of docs/controller.md
     main_current_margin_a: float = _f(3.0, 'the hard limits keep the predicted main current this far below '
@@ -134,6 +140,10 @@ class ControllerSettings:
         if not self.cable_max_m <= self.cable_hard_max_m:
             out.append(f'cable_max_m {self.cable_max_m:g} must not exceed cable_hard_max_m '
                        f'{self.cable_hard_max_m:g}')
+        if self.adaptive_cable_max_m > 0.0 and not (self.cable_min_m < self.adaptive_cable_max_m
+                                                     <= self.cable_hard_max_m):
+            out.append(f'adaptive_cable_max_m {self.adaptive_cable_max_m:g} must be above cable_min_m '
+                       f'{self.cable_min_m:g} and not exceed cable_hard_max_m {self.cable_hard_max_m:g}')
         if self.main_current_cont_a > self.main_current_peak_a:
             out.append('main_current_cont_a must not exceed main_current_peak_a')
         return out
