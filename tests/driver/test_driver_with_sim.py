@@ -219,6 +219,10 @@ def test_winch_faults_trip_the_driver(rig):
     procs, cmd = start(*WINCH_FAULT_DRIVER_PARAMS)
     driver = procs[1]
     assert w.wait_for_message('/winch/sensors', 30.0, lambda m: m.encoder_events > 5), driver.output()[-2000:]
+    # a ratio no InterfaceKit input can report is refused, naming it; nothing is injected
+    resp = w.call(SimFault, '/sim/inject_fault', SimFault.Request(fault=SimFault.Request.FAULT_SENSOR_WIRE,
+                                                                   active=True, value=1.5), 10.0)
+    assert not resp.success and 'sensor_wire' in resp.message and '1.5' in resp.message and resp.active_faults == 0
     for name, fault, value, main_v, bit, words, band in WINCH_FAULTS:
         cmd.main_v, cmd.storage_v = main_v, 0.0
         t_rearm = time.time()
@@ -256,10 +260,7 @@ def test_winch_faults_trip_the_driver(rig):
             peak = max(abs(m.main_current_a) for m in w.messages['/winch/sensors']
                        if t0 <= stamp_to_s(m.header.stamp) <= t_fault)
             assert band[0] < peak < band[1], (name, peak)
-            extra = f' (main current up to {peak:.1f} A'
-            if peak < 29.0:   # the heating model from cold: t = -tau ln(1 - I_cont^2 / i^2)
-                extra += f'; I^2t from cold at that current: {-1.0 * math.log(1.0 - 12.5 ** 2 / peak ** 2):.3f} s'
-            extra += ')'
+            extra = f' (main current up to {peak:.1f} A)'
 
         if fault == SimFault.Request.FAULT_DRUM_JAM:
             assert abs(truth.cable_speed_mps) < 1e-9           # the drum is held
