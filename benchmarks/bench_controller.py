@@ -1,5 +1,6 @@
 """Controller benchmark: Table 6.4 reproduced by `kite sim` (AUTO, the thesis's heuristic), and
-ADAPTIVE against AUTO at 20, 22, 25 and 28 m/s (gear 2, the thesis-6.4c settings for AUTO).
+ADAPTIVE against AUTO at 20, 22, 25 and 28 m/s (gear 2, the thesis-6.4c settings for AUTO), ADAPTIVE
+at AUTO's relay lengths, and both at 22 and 25 m/s with the motor's 12.5 A continuous limit on (600 s).
 
 Then the full graph as processes (sim, driver, estimator, controller) at control_rate_hz 50 and 100:
 the controller's own sensor-to-command latency (p50, p99: command time minus the sensor stamp of the
@@ -33,7 +34,9 @@ FIGURE = 'docs/img/controller-table64-reelout.png'
 KEYS = ('cycles', 'mean_mech_power_w', 'mean_elec_power_w', 'efficiency', 'cycle_duration_s', 'min_tension_n',
         'crashed', 'stalled', 'slack', 'slack_time_s', 'aero_out_of_range_s', 'max_alpha_deg', 'cable_min_m',
         'cable_max_m', 'realtime_factor', 'final_mode', 'speed_rms_error_mps', 'tension_rms_error_n',
-        'speed_delay_s')
+        'speed_delay_s', 'main_current_rms_a')
+RATED_WINDS = (22, 25)      # both cycles with the motor's 12.5 A continuous (I^2 t) limit on, 600 s
+RATED_S = 600.0
 
 
 def _one(job):
@@ -166,11 +169,20 @@ def main() -> int:
             for mode in ('auto', 'adaptive'):
                 jobs.append(('thesis-6.4c', a.duration, [f'wind.speed_mps={w}', f'controller.mode={mode}',
                                                          f'estimator={est}']))
+    # ADAPTIVE at AUTO's own relay lengths (80-160 m): what the longer reel-out contributes
+    same_relay = [('thesis-6.4c', a.duration, [f'wind.speed_mps={w}', 'controller.mode=adaptive',
+                                               'controller.adaptive_cable_max_m=0', 'estimator=lag']) for w in WINDS]
+    # within the motor's rating: the thesis scenarios switch the rms limit off (main_current_cont_a 29)
+    rated = [('thesis-6.4c', RATED_S, [f'wind.speed_mps={w}', f'controller.mode={mode}',
+                                       'controller.main_current_cont_a=12.5', 'estimator=lag'])
+             for w in RATED_WINDS for mode in ('auto', 'adaptive')]
     t0 = time.perf_counter()
     load_before = os.getloadavg()
     with ProcessPoolExecutor(a.jobs) as ex:
         rows = list(ex.map(_reel_out_points, row_jobs))
         rest = list(ex.map(_one, jobs))
+        same = list(ex.map(_one, same_relay))
+        rated_rows = list(ex.map(_one, rated))
     thesis = []
     for (sc, mech, elec, eff), r in zip(THESIS_ROWS, rows, strict=True):
         thesis.append(dict(r, thesis_mech_w=mech, thesis_elec_w=elec, thesis_efficiency=eff,
@@ -191,7 +203,10 @@ def main() -> int:
            'duration_s': a.duration, 'machine': f'{platform.machine()} {os.cpu_count()} cpu',
            'table_duration_s': table_s, 'load_average_before': load_before, 'load_average_after': os.getloadavg(),
            'wall_s': time.perf_counter() - t0, 'table_6_4': thesis, 'table_6_4_figure': FIGURE,
-           'adaptive_vs_auto': sweep}
+           'adaptive_vs_auto': sweep,
+           'adaptive_at_auto_relay': [dict(r, wind_mps=w) for w, r in zip(WINDS, same, strict=True)],
+           'rated_current': [dict(r, wind_mps=w, mode=m) for (w, m), r in
+                             zip([(w, m) for w in RATED_WINDS for m in ('auto', 'adaptive')], rated_rows, strict=True)]}
     if not a.no_latency:
         doc['latency'] = [latency(r) for r in (50.0, 100.0)]
         doc['latency_load_average'] = os.getloadavg()
@@ -211,6 +226,12 @@ def main() -> int:
               f"{s['adaptive']['mean_elec_power_w']:.0f} W, ratio {s['elec_ratio_adaptive_to_auto']}, "
               f"adaptive crash/stall/slack {s['adaptive']['crashed']}/{s['adaptive']['stalled']}/"
               f"{s['adaptive']['slack']}")
+    for r in doc['adaptive_at_auto_relay']:
+        print(f"ADAPTIVE at 80-160 m, {r['wind_mps']} m/s: {r['mean_elec_power_w']:.0f} W, stall {r['stalled']}, "
+              f"slack {r['slack_time_s']:.1f} s")
+    for r in doc['rated_current']:
+        print(f"12.5 A rms limit, {r['mode']} {r['wind_mps']} m/s: {r['mean_elec_power_w']:.0f} W, "
+              f"rms {r['main_current_rms_a']:.1f} A, cycles {r['cycles']}")
     print(f'wrote {a.out}')
     return 0
 
