@@ -115,9 +115,21 @@ def test_heartbeat_and_telemetry_decoded(sim):
     assert gpi.relative_alt * 1e-3 == pytest.approx(-truth.glider_position_m.z, abs=2.0)
 
 
+def release_held_flight(watcher, feed):
+    """An airborne start holds the flight until the first drive pulse (docs/sim.md): send a short one."""
+    feed.main_us, feed.running = 1560.0, True
+    try:
+        released = watcher.wait_for_message('/diagnostics', 20.0, where=lambda m: any(
+            kv.key == 'winch_held' and kv.value == 'False' for st in m.status for kv in st.values))
+        assert released is not None, 'the held flight was never released'
+    finally:
+        feed.main_us, feed.running = 1500.0, False
+
+
 def test_pitch_setpoint_changes_the_glider_pitch(sim):
-    _, watcher, gcs, _ = sim
+    _, watcher, gcs, feed = sim
     reset(watcher)
+    release_held_flight(watcher, feed)
     assert gcs.wait_for('HEARTBEAT', 10.0) is not None
     start = watcher.last('/sim/truth')
     target = start.pitch_rad + (math.radians(12.0) if start.pitch_rad < math.radians(8.0) else -math.radians(12.0))
