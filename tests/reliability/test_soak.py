@@ -9,8 +9,9 @@ import pytest
 from rel_graph import Graph
 from rel_results import record
 
-pytestmark = pytest.mark.soak
 SOAK_S = float(os.environ.get('KITE_SOAK_S', '3600'))
+# the suite's 300 s per-test timeout would end the hour: start-up, the run and the bag check get their own
+pytestmark = [pytest.mark.soak, pytest.mark.timeout(SOAK_S + 900)]
 CONTROL_PERIOD_S = 1.0 / 50.0          # the controller's default control_rate_hz
 # extra winch_driver parameters, e.g. "storage_speed_hold_s:=0.5" (docs/reliability.md says why one was needed)
 DRIVER_PARAMS = os.environ.get('KITE_SOAK_DRIVER_PARAMS', '').split()
