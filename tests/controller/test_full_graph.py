@@ -10,6 +10,7 @@ import os
 import socket
 import threading
 import time
+from collections import deque
 
 import pytest
 
@@ -47,25 +48,36 @@ def test_auto_generates_over_five_cycles_at_22_mps():
                    '-p', 'estimate_timeout_s:=1.5'),   # a loaded test machine
     ]
     seen = {'faults': 0, 'fault_times': [], 'max_true_current_a': 0.0, 'first_drive_t': None,
-            'fault_modes': []}
+            'fault_modes': [], 'trip_trace': None, 'phase': 0}
+    # the last 2 s of truth and raw readings, frozen at the first driver fault: what led to the trip
+    truth_ring, raw_ring = deque(maxlen=200), deque(maxlen=250)
     lock = threading.Lock()
     w = Watcher('full_graph_test')
     t0 = time.monotonic()
 
     def on_sensors(msg):
         with lock:
+            raw_ring.append((round(time.monotonic() - t0, 3), round(msg.main_current_a, 2),
+                             round(msg.main_applied_voltage_v, 2)))
             new = msg.fault_flags & ~seen['faults']
             if new:
                 seen['fault_times'].append((round(time.monotonic() - t0, 2), int(msg.fault_flags)))
+            if new & 4 and seen['trip_trace'] is None:   # FAULT_MAIN_OVERCURRENT
+                seen['trip_trace'] = {'truth (sim_t, i_A, v_mps, T_N, V_V, l_m, phase)': list(truth_ring),
+                                      'raw (wall_t, i_A, V_applied)': list(raw_ring)}
             seen['faults'] |= msg.fault_flags
 
     def on_truth(msg):
         with lock:
             seen['max_true_current_a'] = max(seen['max_true_current_a'], abs(msg.main_current_a))
+            truth_ring.append((round(msg.sim_time_s, 3), round(msg.main_current_a, 2), round(msg.cable_speed_mps, 2),
+                               round(msg.tension_n, 1), round(msg.main_voltage_v, 2), round(msg.cable_length_m, 2),
+                               seen['phase']))
             if seen['first_drive_t'] is None and msg.pulses_engaged and abs(msg.main_pulse_us - 1500.0) > 0.5:
                 seen['first_drive_t'] = msg.sim_time_s
 
     def on_status(msg):
+        seen['phase'] = msg.phase
         if msg.mode == ControllerStatus.MODE_FAULT and not seen['fault_modes']:
             seen['fault_modes'].append(msg.last_transition_reason)
 
@@ -96,6 +108,7 @@ def test_auto_generates_over_five_cycles_at_22_mps():
             'driver_fault_flags_seen': seen['faults'], 'driver_fault_onsets': seen['fault_times'],
             'controller_fault': seen['fault_modes'], 'max_true_main_current_a': round(seen['max_true_current_a'], 1),
             'first_drive_pulse_sim_t_s': seen['first_drive_t'], 'load_average_end': os.getloadavg()[0],
+            'trip_trace': seen['trip_trace'],
         }
         print('full graph figures:', json.dumps(figures))
         if os.environ.get('KITE_FULL_GRAPH_JSON'):

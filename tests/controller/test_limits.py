@@ -154,3 +154,21 @@ def test_measured_overcurrent_recentres_the_window_on_the_measured_back_emf():
     # under the set-point the measurement is not used (the estimate's window alone)
     v, _, _ = lim.apply(0.0, 0.0, L.LimitInput(250.0, omega_est, -20.0, 100.0, 24.0, True, False, 0.0, 5.0))
     assert (v - KE * omega_est) / R == pytest.approx(-PEAK)
+
+
+def test_guard_reclamps_at_once_around_the_raw_back_emf_and_holds_then_lets_go():
+    # a slack tether snaps taut in reel-in: the drum drops from -4.4 to -2.9 m/s within a control period while
+    # the estimate still says -4.3 m/s; the raw reading (-30 A at -21 V applied) gives the back emf directly
+    lim = L.Limits(S)
+    assert lim.guard(0.0, -21.0) == (-21.0, 0)               # no reading past the set-point: untouched
+    lim.observe_raw(0.0, -3.5, -21.0)
+    assert lim.guard(0.0, -21.0) == (-21.0, 0)               # a normal reading: untouched
+    lim.observe_raw(1.0, -30.0, -21.0)
+    emf = -21.0 + R * 30.0                                    # eq 3.25: K_e*omega = V - R*i
+    v, flag = lim.guard(1.0, -21.0)
+    assert flag == L.LIMIT_CURRENT_PEAK
+    assert (v - emf) / R == pytest.approx(-PEAK)             # the command now passes the set-point, not 30 A
+    assert lim.guard(1.0, emf - R * 10.0) == (emf - R * 10.0, 0)   # inside the window (10 A): untouched
+    lim.observe_raw(1.1, -10.0, v)                           # the current is back, the guard still holds...
+    assert lim.guard(1.0 + S.limit_guard_hold_s * 0.9, -30.0)[1] == L.LIMIT_CURRENT_PEAK
+    assert lim.guard(1.0 + S.limit_guard_hold_s + 0.01, -30.0) == (-30.0, 0)   # ...for limit_guard_hold_s only

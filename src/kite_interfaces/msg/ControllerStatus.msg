@@ -20,6 +20,8 @@ uint32 LIMIT_VOLTAGE = 32             # voltage demand clipped to the battery vo
 uint32 LIMIT_STALE_ESTIMATE = 64      # /winch/state older than its timeout
 uint32 LIMIT_LINK_LOST = 128          # autopilot link lost
 uint32 LIMIT_DRIVER_FAULT = 256       # the driver reports a fault
+uint32 LIMIT_CABLE_BREAK = 512        # cable break detected (estimated tension lost while flying)
+uint32 LIMIT_STALL = 1024             # glider stall detected (low airspeed, nose above the set-point)
 
 std_msgs/Header header
 uint8 mode                            # MODE_*

@@ -53,8 +53,37 @@ class Limits:
         self.settings = settings
         self.mean_square_a2 = 0.0   # rms filter state of the main current (I^2 t)
 
+        self._raw_emf_v: Optional[float] = None     # back emf of the last raw current reading (guard)
+        self._over_t: Optional[float] = None         # time of the last raw reading past the set-point
+
     def reset(self) -> None:
         self.mean_square_a2 = 0.0
+        self._raw_emf_v = self._over_t = None
+
+    # ----- the fast inner current loop ---------------------------------------------------------
+    # The window of apply() rests on the estimate, which lags the drum (lag estimator ~110 ms). When the
+    # slack of a reel-in is taken up the drum's speed steps by ~1.5 m/s within one control period
+    # (measured, docs/perf/controller_graph.md): the current leaps past 29 A before the estimate moves.
+    # Each raw reading of the driver (125 Hz) gives the back emf directly, V - R*i (eq 3.25, quasi-static:
+    # L/R ~ 2 ms), so past the set-point the command is re-clamped at once around it, and held so for
+    # limit_guard_hold_s while the estimate catches up.
+    def observe_raw(self, t_s: float, main_current_a: float, applied_voltage_v: float) -> None:
+        s = self.settings
+        self._raw_emf_v = applied_voltage_v - s.motor_resistance_ohm * main_current_a   # eq 3.25
+        if abs(main_current_a) > self.current_limit_a()[0]:
+            self._over_t = t_s
+
+    def guard(self, t_s: float, main_v: float) -> Tuple[float, int]:
+        """main_v clamped to the window around the raw back emf while the guard holds; (main_v, LIMIT_* flag)."""
+        s = self.settings
+        if self._over_t is None or self._raw_emf_v is None or t_s - self._over_t > s.limit_guard_hold_s:
+            return main_v, 0
+        i_lim, flag = self.current_limit_a()
+        r_i = s.motor_resistance_ohm * i_lim
+        lo, hi = self._raw_emf_v - r_i, self._raw_emf_v + r_i
+        if lo <= main_v <= hi:
+            return main_v, 0
+        return min(max(main_v, lo), hi), flag
 
     @property
     def rms_current_a(self) -> float:

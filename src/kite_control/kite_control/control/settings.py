@@ -111,6 +111,8 @@ class ControllerSettings:
                                       'main_current_peak_a (the driver trips there), A', 0.0, 20.0)
     limit_speed_lead_s: float = _f(0.15, 'the current limits predict the motor speed this far ahead from the '
                                    'estimated acceleration (estimate lag + one control period), s', 0.0, 1.0)
+    limit_guard_hold_s: float = _f(0.3, 'after a raw current reading past the set-point the command stays in the '
+                                   'window around that reading\'s back emf this long (the estimate lags), s', 0.0, 5.0)
     cable_break_time_s: float = _f(15.0, 'estimated tension below tension_margin_n this long while flying: cable '
                                    'break, FAULT (longer than any normal slack at a phase turn), s', 0.5, 120.0)
     cable_break_reset_s: float = _f(0.5, 'the cable-break clock stops only after the estimated tension has been '

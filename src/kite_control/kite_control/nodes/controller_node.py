@@ -53,6 +53,7 @@ NODE_SPECS = [
     realtime_spec(20),
 ]
 # Any reliability on the publisher side matches a best-effort subscriber.
+GUARD_MIN_CHANGE_V = 0.05   # the fast current loop sends a command between ticks only for a real change
 INPUT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 STATE_FIELDS = [f.name for f in fields(StateEstimate) if f.name != 't_s']
 
@@ -75,6 +76,8 @@ class ControllerNode(Node):
         self._link: Optional[LinkStatus] = None
         self._faults = 0
         self._seq = 0
+        self._last_cmd: Optional[WinchCommand] = None
+        self.guard_commands = 0          # commands sent between ticks by the fast current loop
         self._started = self.params['start_mode'] == 'stop'
         self._last_refusal = ''
         self._link_since: Optional[float] = None
@@ -150,6 +153,16 @@ class ControllerNode(Node):
 
     def _on_sensors(self, msg: WinchSensors) -> None:
         self._faults = msg.fault_flags
+        # the fast inner current loop (limits.py guard): each raw reading past the set-point re-clamps the
+        # last command at once, not at the next control tick on the (lagging) estimate
+        now = self._now()
+        self.pm.limits.observe_raw(now, msg.main_current_a, msg.main_applied_voltage_v)
+        if self._last_cmd is None or self.pm.mode == P.MODE_STOP:
+            return
+        v, flag = self.pm.limits.guard(now, self._last_cmd.main_voltage_v)
+        if flag and abs(v - self._last_cmd.main_voltage_v) > GUARD_MIN_CHANGE_V:
+            self.guard_commands += 1
+            self._publish(v, self._last_cmd.storage_voltage_v, self._last_cmd.arm)
 
     # ----- control ------------------------------------------------------------------------------
     def _ctx(self) -> P.Context:
@@ -186,18 +199,16 @@ class ControllerNode(Node):
                 self.diagnostics.publish_now()
             else:
                 self.get_logger().info(self.pm.reason)
-        self._seq += 1
         # arm: for a moment after a mode starts, and whenever the driver reports its watchdog latch or
         # not-armed hold while we are in an active mode (a hiccup in the commands must not leave the
         # drives neutral under a controller that believes it is cycling); never after an e-stop
         relatch = bool(self._faults & P.DRIVER_SELF_CLEARING) and not (self._faults & ~P.DRIVER_SELF_CLEARING) \
             and self.pm.mode not in (P.MODE_STOP, P.MODE_FAULT)
-        cmd = WinchCommand(main_voltage_v=float(d.main_voltage_v), storage_voltage_v=float(d.storage_voltage_v),
-                           sequence=self._seq, arm=self.pm.arm_wanted(ctx.t_s) or relatch)
-        now = self.get_clock().now()
-        cmd.header.stamp = now.to_msg()
-        self.cmd_pub.publish(cmd)
-        t_cmd = now.nanoseconds * 1e-9
+        main_v = d.main_voltage_v
+        if self.pm.mode != P.MODE_STOP:
+            main_v, flag = self.pm.limits.guard(ctx.t_s, main_v)   # the raw current's window, while it holds
+            self.pm.limit_flags |= flag
+        t_cmd = self._publish(main_v, d.storage_voltage_v, self.pm.arm_wanted(ctx.t_s) or relatch)
         self._cmd_times.append(t_cmd)
         fresh = ctx.state is not None and t_cmd - ctx.state.t_s < self.pm.settings.estimate_timeout_s
         if self._state_stamp_s and fresh:
@@ -208,6 +219,16 @@ class ControllerNode(Node):
             self._cmd_times.popleft()
         while self._latency_s and self._latency_s[0][0] < since:
             self._latency_s.popleft()
+
+    def _publish(self, main_v: float, storage_v: float, arm: bool) -> float:
+        self._seq += 1
+        cmd = WinchCommand(main_voltage_v=float(main_v), storage_voltage_v=float(storage_v), sequence=self._seq,
+                           arm=bool(arm))
+        now = self.get_clock().now()
+        cmd.header.stamp = now.to_msg()
+        self.cmd_pub.publish(cmd)
+        self._last_cmd = cmd
+        return now.nanoseconds * 1e-9
 
     def _on_set_mode(self, req: SetMode.Request, res: SetMode.Response) -> SetMode.Response:
         ok, reason = self.pm.request_mode(int(req.mode), self._ctx())
@@ -242,6 +263,7 @@ class ControllerNode(Node):
         level = ERROR if self.pm.mode == P.MODE_FAULT else (WARN if st['limit_flags'] else OK)
         values = {'mode': st['mode_name'], 'time_in_mode_s': f'{st["time_in_mode_s"]:.1f}',
                   'limit_flags': st['limit_flags'], 'cycles': st['cycle_count'], 'sequence': self._seq}
+        values['guard_commands'] = self.guard_commands
         values.update(self.timing())
         return level, f'{st["mode_name"]}: {st["last_transition_reason"]}', values
 
