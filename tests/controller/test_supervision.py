@@ -79,7 +79,10 @@ def test_normal_slack_shorter_than_the_time_keeps_cycling():
 
 def test_cable_break_faults_ramps_to_zero_at_the_retrieve_pitch():
     pm, t = auto_machine()
-    d, t = run(pm, t, S.cable_break_time_s + 0.1, tension=0.0, speed=-3.0, current=-2.0)
+    # the tension's mean (cable_break_mean_s) falls below the margin first: then cable_break_time_s
+    d, t = run(pm, t, S.cable_break_time_s + 0.9 * S.cable_break_mean_s - 0.1, tension=0.0, speed=-3.0, current=-2.0)
+    assert pm.mode == P.MODE_AUTO
+    d, t = run(pm, t, 0.2, tension=0.0, speed=-3.0, current=-2.0)
     assert pm.mode == P.MODE_FAULT
     assert 'cable' in pm.reason and 'ramped to zero' in pm.reason
     assert pm.limit_flags & L.LIMIT_CABLE_BREAK
@@ -104,7 +107,7 @@ def test_cable_break_while_holding_for_a_lost_link_ramps_down():
     pm.update(t, state(t=t, length=250.0, speed=2.0, tension=50.0, settings=S),
               GliderInfo(t, False, 80.0, 25.0, 0.35))                  # link lost: FAULT holding
     assert pm.mode == P.MODE_FAULT and pm._fault_hold
-    for _ in range(int((S.cable_break_time_s + 0.2) / DT)):
+    for _ in range(int((S.cable_break_time_s + S.cable_break_mean_s + 0.2) / DT)):
         t += DT
         pm.update(t, state(t=t, length=250.0, speed=-3.0, tension=0.0, settings=S),
                   GliderInfo(t, False, 80.0, 25.0, 0.35))
@@ -171,3 +174,22 @@ def test_stall_in_deploy_switches_to_retrieve():
     assert pm.request_mode(P.MODE_DEPLOY)[0]
     _, t = run(pm, t, S.stall_debounce_s + 0.3, airspeed=11.0, pitch=S.pitch_deploy_rad + 0.4)
     assert pm.mode == P.MODE_RETRIEVE and 'stall' in pm.reason
+
+
+def test_cable_break_clock_runs_on_the_mean_tension_not_each_noisy_estimate():
+    """AUTO's 3 A reel-in (measured, thesis-6.4c at 20 m/s, Kalman): true tension 7-10 N, estimates scattered
+    2-11 N, never 0.5 s in a row above the 5 N margin: no break. A real break (0 N, positive noise) still is."""
+    import random
+    rng = random.Random(1)
+    sup = Supervision(S)
+    t = 0.0
+    while t < 3 * S.cable_break_time_s:              # reel-in tension 7.5 N, estimate +-5 N
+        t += DT
+        assert sup.update(t, state(t=t, tension=max(0.0, 7.5 + rng.uniform(-5.5, 5.5))), None, True).cable_break \
+            is None, t
+    seen = None
+    t_break = t
+    while seen is None and t < t_break + 2 * S.cable_break_time_s:    # a broken cable: |noise| around 0 N
+        t += DT
+        seen = sup.update(t, state(t=t, tension=abs(rng.gauss(0.0, 2.0))), None, True).cable_break
+    assert seen is not None and t - t_break <= S.cable_break_time_s + S.cable_break_mean_s + DT

@@ -117,6 +117,8 @@ class ControllerSettings:
                                    'break, FAULT (longer than any normal slack at a phase turn), s', 0.5, 120.0)
     cable_break_reset_s: float = _f(0.5, 'the cable-break clock stops only after the estimated tension has been '
                                     'above tension_margin_n this long (the estimate is noisy), s', 0.0, 10.0)
+    cable_break_mean_s: float = _f(2.0, 'the cable-break test uses the estimated tension averaged over this long (the '
+                                   'Kalman estimate scatters +-5 N around a 7-10 N reel-in tension), s', 0.0, 30.0)
     stall_airspeed_mps: float = _f(15.0, 'glider airspeed (telemetry) below this, with the nose stall_pitch_excess_rad '
                                    'above the set-point: a stall, m/s', 0.0, 40.0)
     stall_pitch_excess_rad: float = _f(10 * DEG, 'a stall needs the pitch this far above our set-point (the '

@@ -1,9 +1,11 @@
 """Detections the controller makes itself, from the estimate and the autopilot's telemetry (plain Python).
 
 The reactions are the PhaseMachine's (phases.py) and are listed in docs/controller.md (safe reactions):
-- cable break: the estimated tension (eq 3.26, from current and acceleration) stays below
-  tension_margin_n for cable_break_time_s (not above it for cable_break_reset_s in between: the
-  estimate is noisy) while a flying mode pulls on the cable. A slack tether at a
+- cable break: the estimated tension (eq 3.26, from current and acceleration), averaged over
+  cable_break_mean_s, stays below tension_margin_n for cable_break_time_s (not above it for
+  cable_break_reset_s in between) while a flying mode pulls on the cable. The mean, not each estimate:
+  in AUTO's 3 A reel-ins the true tension is 7-10 N and the Kalman estimate scatters 2-11 N around it, so
+  an instantaneous test never saw 0.5 s above 5 N and called a break after 15 s (measured, 20 m/s). A slack tether at a
   phase turn looks the same to the winch, so only the duration tells them apart: the default waits
   longer than the longest normal low-tension episode measured in AUTO and ADAPTIVE batch runs
   (docs/perf/controller_graph.md). Reaction: FAULT, drives ramped to zero, retrieve pitch.
@@ -16,6 +18,7 @@ The reactions are the PhaseMachine's (phases.py) and are listed in docs/controll
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 from typing import Optional
 
@@ -38,6 +41,7 @@ class Supervision:
 
     def reset(self) -> None:
         self._low_since: Optional[float] = None
+        self._tensions: deque = deque()           # (t, estimated tension) over the last cable_break_mean_s
         self._high_since: Optional[float] = None
         self._slow_since: Optional[float] = None
         self._stalled = False
@@ -55,19 +59,23 @@ class Supervision:
         if state is not None and state.valid:
             # the estimate is noisy (+-10 N on a free drum): the clock stops only when the tension has been
             # back above the margin for cable_break_reset_s
-            if state.tension_n < s.tension_margin_n:
+            self._tensions.append((t_s, state.tension_n))
+            while self._tensions and t_s - self._tensions[0][0] > s.cable_break_mean_s:
+                self._tensions.popleft()
+            tension = sum(x for _, x in self._tensions) / len(self._tensions)
+            if tension < s.tension_margin_n:
                 self._high_since = None
             elif self._high_since is None:
                 self._high_since = t_s
             if self._high_since is not None and t_s - self._high_since >= s.cable_break_reset_s:
                 self._low_since = None
-            elif state.tension_n < s.tension_margin_n or self._low_since is not None:
+            elif tension < s.tension_margin_n or self._low_since is not None:
                 self._low_since = t_s if self._low_since is None else self._low_since
                 low_s = t_s - self._low_since
                 if low_s >= s.cable_break_time_s:
-                    cable = (f'cable break: estimated tension below tension_margin_n {s.tension_margin_n:g} N for '
+                    cable = (f'cable break: mean estimated tension below tension_margin_n {s.tension_margin_n:g} N for '
                              f'{low_s:.1f} s (cable_break_time_s {s.cable_break_time_s:g} s, longer than any normal '
-                             f'slack; now {state.tension_n:.1f} N)')
+                             f'slack; now {tension:.1f} N)')
             else:
                 self._low_since = None
         stall, stall_fault = False, None
