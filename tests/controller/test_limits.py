@@ -172,3 +172,22 @@ def test_guard_reclamps_at_once_around_the_raw_back_emf_and_holds_then_lets_go()
     lim.observe_raw(1.1, -10.0, v)                           # the current is back, the guard still holds...
     assert lim.guard(1.0 + S.limit_guard_hold_s * 0.9, -30.0)[1] == L.LIMIT_CURRENT_PEAK
     assert lim.guard(1.0 + S.limit_guard_hold_s + 0.01, -30.0) == (-30.0, 0)   # ...for limit_guard_hold_s only
+
+
+def test_guard_acts_before_the_set_point_when_the_back_emf_runs_towards_it():
+    # the reel-in -> reel-out turn (full graph, measured): the glider slows the drum, the back emf rises 35 V/s
+    # at -16 V applied; at -20 A the current is 40 ms (a servo frame plus latency) from the set-point
+    lim = L.Limits(S)
+    t, v = 0.0, -16.0
+    for k in range(6):                              # 8 ms readings
+        t = 0.008 * k
+        emf = -13.5 + 35.0 * t
+        lim.observe_raw(t, (v - emf) / R, v)
+    assert abs((v - emf) / R) < PEAK                # not yet past the set-point...
+    v2, flag = lim.guard(t, v)
+    assert flag == L.LIMIT_CURRENT_PEAK             # ...but heading there: clamped now
+    assert (v2 - (emf + 35.0 * S.limit_guard_lead_s)) / R == pytest.approx(-PEAK)
+    lim2 = L.Limits(S)                              # a steady 20 A reel-out is left alone
+    for k in range(6):
+        lim2.observe_raw(0.008 * k, -20.0, -10.0)
+    assert lim2.guard(0.04, -10.0) == (-10.0, 0)

@@ -16,6 +16,7 @@ Each rule clips the main drive voltage through the steady motor equation i = (V 
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 from typing import Optional, Tuple
 
@@ -33,6 +34,8 @@ LIMIT_DRIVER_FAULT = 256
 # beyond ControllerStatus.msg's constants (limit_flags is uint32): the detections of supervision.py
 LIMIT_CABLE_BREAK = 512
 LIMIT_STALL = 1024
+GUARD_RATE_WINDOW_S = 0.05   # the raw back emf's rate: over this long (+-0.1 V noise: +-4 V/s)
+GUARD_STEP_V = 1.0           # an applied voltage step larger than this: that reading is skipped
 
 
 @dataclass
@@ -51,14 +54,15 @@ class LimitInput:
 class Limits:
     def __init__(self, settings: ControllerSettings):
         self.settings = settings
-        self.mean_square_a2 = 0.0   # rms filter state of the main current (I^2 t)
-
-        self._raw_emf_v: Optional[float] = None     # back emf of the last raw current reading (guard)
-        self._over_t: Optional[float] = None         # time of the last raw reading past the set-point
+        self.reset()
 
     def reset(self) -> None:
-        self.mean_square_a2 = 0.0
-        self._raw_emf_v = self._over_t = None
+        self.mean_square_a2 = 0.0                       # rms filter state of the main current (I^2 t)
+        self._raw_emf_v: Optional[float] = None        # back emf of the last raw current reading (guard)
+        self._raw_emf_ahead_v: Optional[float] = None  # and predicted limit_guard_lead_s ahead from its rate
+        self._over_t: Optional[float] = None           # time of the last reading past (or heading past) the set-point
+        self._last_applied_v: Optional[float] = None
+        self._emfs: deque = deque()                     # (t, raw back emf) over GUARD_RATE_WINDOW_S
 
     # ----- the fast inner current loop ---------------------------------------------------------
     # The window of apply() rests on the estimate, which lags the drum (lag estimator ~110 ms). When the
@@ -69,8 +73,20 @@ class Limits:
     # limit_guard_hold_s while the estimate catches up.
     def observe_raw(self, t_s: float, main_current_a: float, applied_voltage_v: float) -> None:
         s = self.settings
-        self._raw_emf_v = applied_voltage_v - s.motor_resistance_ohm * main_current_a   # eq 3.25
-        if abs(main_current_a) > self.current_limit_a()[0]:
+        last_v, self._last_applied_v = self._last_applied_v, applied_voltage_v
+        if last_v is not None and abs(applied_voltage_v - last_v) > GUARD_STEP_V:
+            return      # the driver reports a new voltage before the motor has it: no emf from this reading
+        emf = applied_voltage_v - s.motor_resistance_ohm * main_current_a   # eq 3.25
+        self._emfs.append((t_s, emf))
+        while t_s - self._emfs[0][0] > GUARD_RATE_WINDOW_S:
+            self._emfs.popleft()
+        t0, e0 = self._emfs[0]
+        rate = (emf - e0) / (t_s - t0) if t_s - t0 >= 0.5 * GUARD_RATE_WINDOW_S else 0.0
+        self._raw_emf_v, self._raw_emf_ahead_v = emf, emf + rate * s.limit_guard_lead_s
+        # past the set-point now, or heading there within the lead at the voltage applied now
+        i_lim = self.current_limit_a()[0]
+        i_ahead = (applied_voltage_v - self._raw_emf_ahead_v) / s.motor_resistance_ohm
+        if abs(main_current_a) > i_lim or abs(i_ahead) > i_lim:
             self._over_t = t_s
 
     def guard(self, t_s: float, main_v: float) -> Tuple[float, int]:
@@ -80,7 +96,12 @@ class Limits:
             return main_v, 0
         i_lim, flag = self.current_limit_a()
         r_i = s.motor_resistance_ohm * i_lim
-        lo, hi = self._raw_emf_v - r_i, self._raw_emf_v + r_i
+        # at the emf now and the emf predicted limit_guard_lead_s ahead (a servo frame plus the latency): the
+        # prediction may only tighten the window, as in apply()
+        emfs = (self._raw_emf_v, self._raw_emf_ahead_v)
+        lo, hi = max(emfs) - r_i, min(emfs) + r_i
+        if lo > hi:
+            lo, hi = self._raw_emf_v - r_i, self._raw_emf_v + r_i
         if lo <= main_v <= hi:
             return main_v, 0
         return min(max(main_v, lo), hi), flag

@@ -113,6 +113,8 @@ class ControllerSettings:
                                    'estimated acceleration (estimate lag + one control period), s', 0.0, 1.0)
     limit_guard_hold_s: float = _f(0.3, 'after a raw current reading past the set-point the command stays in the '
                                    'window around that reading\'s back emf this long (the estimate lags), s', 0.0, 5.0)
+    limit_guard_lead_s: float = _f(0.04, 'the fast current guard predicts the raw back emf this far ahead from its '
+                                   'rate (a 20 ms servo frame plus the latency), s', 0.0, 0.5)
     cable_break_time_s: float = _f(15.0, 'estimated tension below tension_margin_n this long while flying: cable '
                                    'break, FAULT (longer than any normal slack at a phase turn), s', 0.5, 120.0)
     cable_break_reset_s: float = _f(0.5, 'the cable-break clock stops only after the estimated tension has been '
