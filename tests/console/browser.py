@@ -1,6 +1,8 @@
 """Headless Chromium for the console tests (Debian's /usr/bin/chromium driven by Playwright)."""
 import os
+import socket
 import tempfile
+import urllib.request
 
 CHROMIUM = '/usr/bin/chromium'
 ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
@@ -28,3 +30,17 @@ def screenshot(page, name: str) -> str:
     path = os.path.abspath(os.path.join(IMG_DIR, f'console-{name}.png'))
     page.screenshot(path=path)
     return path
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+def served(url: str) -> bool:
+    """The console answers 200 on url (it is up)."""
+    try:
+        return urllib.request.urlopen(url, timeout=2).status == 200
+    except OSError:
+        return False

@@ -3,10 +3,8 @@
 the recorded values as they come."""
 import os
 import re
-import socket
 import subprocess
 import sys
-import urllib.request
 
 import pytest
 from rclpy.serialization import serialize_message
@@ -23,19 +21,6 @@ sys.path.insert(0, os.path.dirname(__file__))
 import browser  # noqa: E402
 
 pytestmark = pytest.mark.integration
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
-
-
-def served(url):
-    try:
-        return urllib.request.urlopen(url, timeout=2).status == 200
-    except OSError:
-        return False
 
 
 def _bag(folder, seconds=60.0, rate_hz=125.0):
@@ -55,12 +40,12 @@ def _bag(folder, seconds=60.0, rate_hz=125.0):
 
 def test_kite_replay_at_rate_10_drives_the_console(tmp_path):
     _bag(str(tmp_path / 'b'))
-    port = free_port()
+    port = browser.free_port()
     console = start_node('kite_control', 'console', '-p', f'port:={port}')
     kite = os.path.join(os.path.dirname(sys.executable), 'kite')
     replay = None
     try:
-        assert wait_for(lambda: served(f'http://127.0.0.1:{port}/'), 30), console.output()
+        assert wait_for(lambda: browser.served(f'http://127.0.0.1:{port}/'), 30), console.output()
         replay = subprocess.Popen([kite if os.path.exists(kite) else 'kite', 'replay', str(tmp_path / 'b'),
                                    '--rate', '10', '--wait-for-subscribers', '30'],
                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

@@ -5,10 +5,8 @@ recorded. Stop finishes the bag (readable by rosbags while the recorder runs on)
 "not recording"; Start opens a new bag and the page shows "REC" with its name.
 """
 import os
-import socket
 import sys
 import time
-import urllib.request
 
 import pytest
 from rosbags.highlevel import AnyReader
@@ -26,21 +24,8 @@ import browser  # noqa: E402
 pytestmark = pytest.mark.integration
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
-
-
-def served(url):
-    try:
-        return urllib.request.urlopen(url, timeout=2).status == 200
-    except OSError:
-        return False
-
-
 def test_record_buttons_stop_and_start_the_recorder(tmp_path):
-    port = free_port()
+    port = browser.free_port()
     w = Watcher('console_record_watcher')
     pub = w.node.create_publisher(WinchCommand, '/winch/command', STREAM)
     sent = []
@@ -49,7 +34,7 @@ def test_record_buttons_stop_and_start_the_recorder(tmp_path):
                      '-p', 'topics:=/winch/command')
     console = start_node('kite_control', 'console', '-p', f'port:={port}')
     try:
-        assert wait_for(lambda: served(f'http://127.0.0.1:{port}/'), 30), console.output()
+        assert wait_for(lambda: browser.served(f'http://127.0.0.1:{port}/'), 30), console.output()
         assert w.wait_for(lambda: w.node.count_subscribers('/winch/command') > 0, 30), rec.output()
         with playwright_api.sync_playwright() as p:
             b = browser.launch(p)

@@ -5,10 +5,8 @@ replay; with no live driver the E-STOP is disabled too (there is nothing to stop
 replay:=true does the same without detection.
 """
 import os
-import socket
 import sys
 import threading
-import urllib.request
 
 import pytest
 import rclpy
@@ -24,19 +22,6 @@ sys.path.insert(0, os.path.dirname(__file__))
 import browser  # noqa: E402
 
 pytestmark = pytest.mark.integration
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
-
-
-def served(url):
-    try:
-        return urllib.request.urlopen(url, timeout=2).status == 200
-    except OSError:
-        return False
 
 
 class FakeReplay:
@@ -74,14 +59,14 @@ class FakeReplay:
 
 @pytest.mark.parametrize('how', ['detected', 'parameter'])
 def test_replay_shows_data_with_commands_disabled(how):
-    port = free_port()
+    port = browser.free_port()
     args = ['-p', f'port:={port}']
     if how == 'parameter':
         args += ['-p', 'replay:=true', '-p', 'detect_replay:=false']
     console = start_node('kite_control', 'console', *args)
     replay = FakeReplay()
     try:
-        assert wait_for(lambda: served(f'http://127.0.0.1:{port}/'), 30), console.output()
+        assert wait_for(lambda: browser.served(f'http://127.0.0.1:{port}/'), 30), console.output()
         with playwright_api.sync_playwright() as p:
             b = browser.launch(p)
             page = browser.new_page(b)
