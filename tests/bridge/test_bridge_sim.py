@@ -13,6 +13,7 @@ from kite_interfaces.srv import ReleaseCable, SimFault
 
 from helpers.procs import start_node
 from helpers.ros import Watcher
+from helpers.sim import release_held_flight
 
 pytestmark = pytest.mark.integration
 TELEMETRY_PERIOD_S = 0.2   # the MP2028's 5 Hz (the sim's default)
@@ -92,6 +93,7 @@ def test_attitude_and_position_match_the_truth_within_one_telemetry_period(rig):
 
 def test_a_setpoint_moves_the_sim_glider_pitch(rig):
     w, _, _ = rig
+    release_held_flight(w)   # the held airborne start ignores the pitch until the first drive pulse
     start = w.last('/sim/truth')
     target = start.pitch_setpoint_rad + math.radians(8)
     pub = w.node.create_publisher(PitchSetpoint, '/glider/pitch_setpoint', STREAM)

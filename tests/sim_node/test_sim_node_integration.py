@@ -16,6 +16,7 @@ from kite_interfaces.srv import SimFault
 
 from helpers.procs import start_node
 from helpers.ros import Watcher
+from helpers.sim import release_held_flight
 
 pytestmark = pytest.mark.integration
 # a deep reader queue: on a loaded machine the watcher's Python thread may lag the DDS thread
@@ -115,21 +116,10 @@ def test_heartbeat_and_telemetry_decoded(sim):
     assert gpi.relative_alt * 1e-3 == pytest.approx(-truth.glider_position_m.z, abs=2.0)
 
 
-def release_held_flight(watcher, feed):
-    """An airborne start holds the flight until the first drive pulse (docs/sim.md): send a short one."""
-    feed.main_us, feed.running = 1560.0, True
-    try:
-        released = watcher.wait_for_message('/diagnostics', 20.0, where=lambda m: any(
-            kv.key == 'winch_held' and kv.value == 'False' for st in m.status for kv in st.values))
-        assert released is not None, 'the held flight was never released'
-    finally:
-        feed.main_us, feed.running = 1500.0, False
-
-
 def test_pitch_setpoint_changes_the_glider_pitch(sim):
-    _, watcher, gcs, feed = sim
+    _, watcher, gcs, _ = sim
     reset(watcher)
-    release_held_flight(watcher, feed)
+    release_held_flight(watcher)   # the held airborne start ignores the pitch until the first drive pulse
     assert gcs.wait_for('HEARTBEAT', 10.0) is not None
     start = watcher.last('/sim/truth')
     target = start.pitch_rad + (math.radians(12.0) if start.pitch_rad < math.radians(8.0) else -math.radians(12.0))
