@@ -28,7 +28,11 @@ def rss_kb(pid: int) -> int:
 def rearm(g) -> None:
     """What the operator does after a fault: e-stop rearm, STOP, AUTO (each retried until accepted)."""
     from kite_interfaces.msg import ControllerStatus as CS
-    assert g.w.wait_for(lambda: g.estop(rearm=True).success, 60.0), g.logs()
+    # a motor the trips left hot refuses the rearm until its I^2t state has cooled (minutes at 900 s): ask once a second
+    deadline = time.monotonic() + 600.0
+    while not g.estop(rearm=True).success:
+        assert time.monotonic() < deadline, g.logs()
+        time.sleep(1.0)   # a poll interval, not a synchronisation
     assert g.set_mode(CS.MODE_STOP).accepted
     assert g.w.wait_for(lambda: g.set_mode(CS.MODE_AUTO).accepted, 60.0), g.w.last('/controller/status')
     g.w.wait_for_message('/controller/status', 10.0, where=lambda m: m.mode == CS.MODE_AUTO)
