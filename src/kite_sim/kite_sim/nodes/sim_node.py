@@ -108,6 +108,7 @@ class SimNode(Node):
         self._servo: Optional[HwServo] = None
         self._servo_rx_s = -math.inf
         self._winch_held = False    # airborne start: winch locked until the controller drives it
+        self._encoder_seen = False  # position reports until the first encoder event
         self._held_report_s = -math.inf
         self._counts = {'encoder': 0, 'analog': 0, 'analog_withheld': 0, 'truth': 0, 'servo': 0, 'servo_refused': 0,
                         'resets': 0}
@@ -176,6 +177,7 @@ class SimNode(Node):
         # porpoises (10-930 N) at 20 deg, or dives slack at the STOP pitch and snaps the drum to 4 m/s on
         # release. So the flight waits, at its airborne start, for the controller's first drive pulse.
         self._winch_held = bool(self.p['start_airborne'] or plant.scenario.raw['sim']['start'] == 'airborne')
+        self._encoder_seen = False
         plant.lock_winch(self._winch_held)
         if self._winch_held:
             self.get_logger().info('airborne start: flight held (winch locked) until the first engaged, '
@@ -225,6 +227,9 @@ class SimNode(Node):
             # skipped periods are stepped too, so simulated time keeps up with the wall clock
             if not self._winch_held:
                 self.plant.step(verdict.periods * self.p['step_period_s'])
+                # a still drum sends no events, but the 1047 gives its position on attach: until the first event
+                if not self._encoder_seen and now - self._held_report_s >= HELD_REPORT_PERIOD_S:
+                    self._report_position(now)
             else:   # held: the world waits, its clock runs (device times keep rising, as on a still winch)
                 self.plant.t += verdict.periods * self.p['step_period_s']
                 if now - self._held_report_s >= HELD_REPORT_PERIOD_S:
@@ -251,10 +256,13 @@ class SimNode(Node):
             self.plant.set_pulses(None, None)  # the Sabertooth's R/C timeout stops the motors
 
     def _report_position(self, now: float) -> None:
-        """A held winch sends no encoder events; the 1047 still reports its position on attach, so the driver
-        (and the estimator's cable length) know where the drum is: a zero-change event at 10 Hz while held."""
+        """A held or still winch sends no encoder events; the 1047 still reports its position on attach, so the
+        driver (and the estimator's cable length) know where the drum is: a zero-change event at 10 Hz while held
+        or until the first real event."""
         self._held_report_s = now
         enc = self.plant.encoder
+        if enc.dropout:
+            return
         self.pub_encoder.publish(HwEncoder(header=self._header(), position=int(enc.reported), position_change=0,
                                            time_change_ms=float(HELD_REPORT_PERIOD_S * 1000.0),
                                            event_time_s=float(self.plant.t)))   # the (held) device time
@@ -266,6 +274,7 @@ class SimNode(Node):
         events = self.plant.encoder_events()
         if not events:
             return
+        self._encoder_seen = True
         header = self._header()
         for ev in events:
             self.pub_encoder.publish(HwEncoder(header=header, position=int(ev.position),
