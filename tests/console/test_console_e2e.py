@@ -32,9 +32,20 @@ TOKEN = 'e2e-token-7f3a'
 
 
 def free_port(kind=socket.SOCK_STREAM) -> int:
-    with socket.socket(socket.AF_INET, kind) as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
+    return free_ports(1, kind)[0]
+
+
+def free_ports(n: int, kind=socket.SOCK_STREAM) -> list:
+    """n different free ports: all held open at once (two closed-and-reopened probes can get the same one,
+    and the second console then fails to bind while the first answers in its place)."""
+    socks = [socket.socket(socket.AF_INET, kind) for _ in range(n)]
+    try:
+        for s in socks:
+            s.bind(('0.0.0.0', 0))
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
 
 
 def neutral(main_us, storage_us, engaged=True) -> bool:
@@ -93,7 +104,7 @@ class Graph:
 def graph():
     g = Graph()
     mav = free_port(socket.SOCK_DGRAM)
-    g.port, g.net_port = free_port(), free_port()
+    g.port, g.net_port = free_ports(2)
     try:
         g.start('kite_sim', 'sim', '-p', f'mavlink_url:=udpout:127.0.0.1:{mav}')
         # Trip limits at the ends of their ranges keep the drive running until the E-STOP stops it (the
