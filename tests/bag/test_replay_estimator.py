@@ -6,10 +6,8 @@ The recording is a live graph (sim, driver on the sim backend, estimator, contro
 MAVLink bridge, recorder) brought up by `kite up`, so the winch really moves and the Kalman filter sees
 encoder events, silences and steps.
 """
-import os
 import signal
 import subprocess
-import sys
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
@@ -17,7 +15,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from kite_control.bag.compare import compare_states
 from kite_control.bag.mcap_reader import open_bag
 
-from helpers.procs import start_node
+from helpers.procs import free_udp_port, kite_cli, start_node
 from helpers.ros import Watcher
 
 pytestmark = pytest.mark.integration
@@ -40,16 +38,6 @@ TOPICS = ('/winch/sensors /winch/state /diagnostics /hw/servo /winch/battery /wi
           '/winch_driver/transition_event')
 
 
-def _kite() -> str:
-    kite = os.path.join(os.path.dirname(sys.executable), 'kite')
-    return kite if os.path.exists(kite) else 'kite'
-
-
-def _free_udp_port() -> int:
-    import socket
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 def _recorded(w, n):
@@ -62,8 +50,8 @@ def _recorded(w, n):
 
 def test_replayed_sensors_reproduce_the_recorded_states_bit_for_bit(tmp_path):
     profile = tmp_path / 'graph.yaml'
-    profile.write_text(PROFILE % {'port': _free_udp_port()})
-    up = subprocess.run([_kite(), 'up', '--profile', str(profile), '--headless', '--mode', 'auto',
+    profile.write_text(PROFILE % {'port': free_udp_port()})
+    up = subprocess.run([kite_cli(), 'up', '--profile', str(profile), '--headless', '--mode', 'auto',
                          '--record', str(tmp_path / 'live'), '--duration', '15', '--set', f'recorder.topics={TOPICS}'],
                         capture_output=True, text=True, timeout=120)
     assert up.returncode == 0, up.stdout + up.stderr
@@ -79,7 +67,7 @@ def test_replayed_sensors_reproduce_the_recorded_states_bit_for_bit(tmp_path):
         w.subscribe(DiagnosticArray, '/diagnostics')
         assert w.wait_for(lambda: any(i.node_name == 'recorder' for i in
                                       w.node.get_subscriptions_info_by_topic('/winch/state')), 30), rec.output()
-        play = subprocess.run([_kite(), 'replay', str(live), '--rate', '10', '--topics', '/winch/sensors',
+        play = subprocess.run([kite_cli(), 'replay', str(live), '--rate', '10', '--topics', '/winch/sensors',
                                '--wait-for-subscribers', '30'], capture_output=True, text=True, timeout=120)
         assert play.returncode == 0, play.stderr
         assert f'published {counts["/winch/sensors"]} messages' in play.stdout, play.stdout

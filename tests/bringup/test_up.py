@@ -4,35 +4,24 @@ that dies is reported and the graph goes safe (controller STOP and driver e-stop
 import os
 import re
 import signal
-import socket
 import subprocess
-import sys
 
 import pytest
 from rosbags.highlevel import AnyReader
 
 from kite_interfaces.srv import EStop, SetMode
 
-from helpers.procs import Proc, wait_for
+from helpers.procs import Proc, free_udp_port, kite_cli, wait_for
 from helpers.ros import Watcher
 
 pytestmark = pytest.mark.integration
 
 
-def _kite():
-    exe = os.path.join(os.path.dirname(sys.executable), 'kite')
-    return exe if os.path.exists(exe) else 'kite'
-
-
-def _free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 def test_sim_profile_records_and_exits_0(tmp_path):
-    port = _free_udp_port()
-    cmd = [_kite(), 'up', '--profile', 'sim', '--duration', '20', '--record', str(tmp_path), '--headless',
+    port = free_udp_port()
+    cmd = [kite_cli(), 'up', '--profile', 'sim', '--duration', '20', '--record', str(tmp_path), '--headless',
            '--console-port', '0', '--startup-timeout', '60',
            '--set', f'sim.mavlink_url=udpout:127.0.0.1:{port}',
            '--set', f'mavlink_bridge.fcu_url=udpin:127.0.0.1:{port}']
@@ -82,7 +71,7 @@ nodes:
     w.node.create_service(EStop, '/winch_driver/estop',
                           lambda req, res: (calls.append(('estop', req.rearm, req.origin)),
                                             setattr(res, 'success', True), res)[-1])
-    up = Proc([_kite(), 'up', '--profile', str(profile), '--headless', '--startup-timeout', '60'], name='kite-up')
+    up = Proc([kite_cli(), 'up', '--profile', str(profile), '--headless', '--startup-timeout', '60'], name='kite-up')
     try:
         assert wait_for(lambda: 'graph up' in up.output(), 90), up.output()
         pid = int(re.search(r'victim\s+pid (\d+)', up.output()).group(1))

@@ -3,12 +3,26 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import subprocess
+import sys
 import tempfile
 import time
 from typing import Callable, List, Optional
 
 from ament_index_python.packages import get_package_prefix
+
+
+def kite_cli() -> str:
+    """The `kite` command of this venv (PATH's as a fallback)."""
+    exe = os.path.join(os.path.dirname(sys.executable), 'kite')
+    return exe if os.path.exists(exe) else 'kite'
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
 
 
 def executable(package: str, name: str) -> str:

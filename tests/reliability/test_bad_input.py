@@ -5,14 +5,12 @@ profiles and scenarios; corrupt, truncated and foreign files given to kite repla
 tests/console/test_server.py, test_auth.py — the rows of docs/reliability.md point at them.)"""
 import os
 import subprocess
-import sys
 import time
 
 import pytest
-from rel_graph import free_udp_port
 from rel_results import record
 
-from helpers.procs import start_node
+from helpers.procs import free_udp_port, kite_cli, start_node
 
 pytestmark = pytest.mark.integration
 
@@ -27,10 +25,6 @@ PARAMS = {
     'console': ('kite_control', 'data_stale_s', 100.0),
 }
 
-
-def _kite():
-    exe = os.path.join(os.path.dirname(sys.executable), 'kite')
-    return exe if os.path.exists(exe) else 'kite'
 
 
 def test_every_node_refuses_bad_parameters_and_stays_up(tmp_path):
@@ -88,7 +82,7 @@ def test_malformed_yaml_names_file_line_and_key(tmp_path, kind, text, expect):
     path = tmp_path / f'bad_{kind}.yaml'
     path.write_text(text)
     if kind == 'profile':
-        p = subprocess.run([_kite(), 'up', '--profile', str(path), '--headless'], capture_output=True, text=True,
+        p = subprocess.run([kite_cli(), 'up', '--profile', str(path), '--headless'], capture_output=True, text=True,
                            timeout=60)
         out = p.stdout + p.stderr
         assert p.returncode != 0 and 'Traceback' not in out
@@ -167,7 +161,7 @@ def test_bad_bags_are_refused_by_replay_report_identify(tmp_path, tool, label):
     path = _bad_file(tmp_path, label)
     args = {'replay': [path, '--rate', '50'], 'report': [path, '--out', str(tmp_path / 'rep')],
             'identify': [path]}[tool]
-    p = subprocess.run([_kite(), tool, *args], capture_output=True, text=True, timeout=120)
+    p = subprocess.run([kite_cli(), tool, *args], capture_output=True, text=True, timeout=120)
     out = p.stdout + p.stderr
     record(f'kite {tool}: {label} bag', reaction=f'exit {p.returncode}: ' + ' | '.join(out.strip().splitlines()[-2:]))
     assert 'Traceback' not in out, out

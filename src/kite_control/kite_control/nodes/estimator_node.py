@@ -20,6 +20,7 @@ from typing import Dict, Optional
 from rclpy.node import Node
 
 from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
+from kite_common.drain import drain
 from kite_common.main import run_node
 from kite_common.node_params import ParamTable
 from kite_common.params import ParamSpec
@@ -105,13 +106,8 @@ class EstimatorNode(Node):
 
     def _on_wake(self, msg: WinchSensors) -> None:
         self._on_sensors(msg)
-        sub = self._sub
-        for _ in range(self.MAX_DRAIN):
-            with sub.handle:
-                taken = sub.handle.take_message(sub.msg_type, False)
-            if taken is None:
-                return
-            self._on_sensors(taken[0])
+        for queued, _info in drain(self._sub, raw=False, limit=self.MAX_DRAIN):
+            self._on_sensors(queued)
 
     def _on_sensors(self, msg: WinchSensors) -> None:
         self._count += 1

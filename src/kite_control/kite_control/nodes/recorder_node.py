@@ -19,6 +19,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from std_srvs.srv import SetBool
 
 from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
+from kite_common.drain import drain
 from kite_common.main import run_node
 from kite_common.node_params import ParamTable
 from kite_common.params import ParamSpec
@@ -83,13 +84,8 @@ class _Tap:
 
     def __call__(self, data: bytes, info) -> None:
         self.recorder._on_message(self.topic, data, info)
-        sub = self.sub
-        for _ in range(self.MAX_DRAIN):
-            with sub.handle:
-                taken = sub.handle.take_message(sub.msg_type, True)
-            if taken is None:
-                return
-            self.recorder._on_message(self.topic, taken[0], taken[1])
+        for queued, queued_info in drain(self.sub, raw=True, limit=self.MAX_DRAIN):
+            self.recorder._on_message(self.topic, queued, queued_info)
 
 
 class Recorder(Node):
