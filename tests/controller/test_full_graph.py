@@ -18,7 +18,7 @@ from helpers.procs import start_node
 from helpers.ros import Watcher
 
 pytestmark = [pytest.mark.integration, pytest.mark.soak, pytest.mark.timeout(900)]
-GEAR = '2.0'   # thesis-6.4c: gear 2, retrieve 3 A, retrieve pitch -3 deg; deploy 20 A (thesis-6.2's), see below
+GEAR = '2.0'   # the thesis glider and winch at gear 2 (thesis-6.4c's sim scenario, 22 m/s); set-points below
 CYCLES_WANTED = 6  # the first cycle starts off the relay (the airborne start at 100 m): 5 whole ones after it
 DRIVER_SELF_CLEARING = 1 | 256   # COMMAND_STALE, NOT_ARMED: the controller re-arms those itself
 
@@ -38,13 +38,14 @@ def test_auto_generates_over_five_cycles_at_22_mps():
         start_node('kite_winch_driver', 'winch_driver', '-p', 'backend:=sim'),
         start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', f'gear_ratio:={GEAR}'),
         start_node('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{port}'),
-        # a short relay (95..115 m) so six cycles fit in ten minutes; set-points as thesis-6.4c but deploy 20 A:
-        # at 25 A the estimate's lag puts the true current at 27 A and the 1122's noise trips the driver's
-        # 29 A (4 readings) at the first reel-out (measured, docs/perf/controller_graph.md); no drum
+        # a short relay (95..115 m) so six cycles fit in a few minutes; the thesis's default set-points (deploy 20 A
+        # at 20 deg, retrieve 5 A at 1 deg; DESIGN.md 6), not thesis-6.4c's 3 A at -3 deg: there the glider
+        # dives in faster than the drum reels in, and the slack, taken up, snaps the current past the driver's
+        # 29 A (measured, docs/perf/controller_graph.md section 7); no drum
         start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', f'gear_ratio:={GEAR}',
                    '-p', 'cable_min_m:=95.0', '-p', 'cable_max_m:=115.0',
-                   '-p', 'deploy_current_a:=20.0', '-p', 'retrieve_current_a:=3.0',
-                   '-p', 'pitch_retrieve_rad:=-0.0524', '-p', 'storage_current_a:=0.0',
+                   '-p', 'deploy_current_a:=20.0', '-p', 'retrieve_current_a:=5.0',
+                   '-p', 'pitch_deploy_rad:=0.349', '-p', 'pitch_retrieve_rad:=0.01745', '-p', 'storage_current_a:=0.0',
                    '-p', 'estimate_timeout_s:=1.5'),   # a loaded test machine
     ]
     seen = {'faults': 0, 'fault_times': [], 'max_true_current_a': 0.0, 'first_drive_t': None,

@@ -76,11 +76,9 @@ def test_cable_hard_min_stops_reel_in_torque():
 def test_tension_margin_keeps_a_minimum_pull_when_flying():
     lim = L.Limits(S)
     i_floor = S.tension_margin_n / (S.winch_ratio_per_m * S.motor_k_t_nm_per_a)
-    # a freewheeling demand (V = back emf, no current) at slack tension: the limit adds the minimum pull
-    v, _, flags = lim.apply(KE * 300.0, 0.0, x(omega=300.0, tension=0.0))
-    assert flags == L.LIMIT_TENSION_LOW
-    assert (v - KE * 300.0) / R == pytest.approx(-i_floor)
+    # a freewheeling demand (V = back emf, no current) at slack tension while winding in: the minimum pull
     v, _, flags = lim.apply(KE * -300.0, 0.0, x(omega=-300.0, tension=0.0))
+    assert flags == L.LIMIT_TENSION_LOW
     assert (v - KE * -300.0) / R == pytest.approx(-i_floor)     # winding in slack: keeps pulling
     # a stronger pull passes unchanged, and the flag clears with tension above the margin
     v, _, flags = lim.apply(-16.0, 0.0, x(omega=-300.0, tension=20.0))
@@ -88,6 +86,33 @@ def test_tension_margin_keeps_a_minimum_pull_when_flying():
     # not flying (STOP, LAUNCH): no floor
     v, _, flags = lim.apply(KE * 300.0, 0.0, x(omega=300.0, tension=0.0, flying=False))
     assert v == pytest.approx(KE * 300.0) and flags == 0
+
+
+def test_a_drum_paying_out_into_slack_or_in_a_reel_in_is_braked():
+    lim = L.Limits(S)
+    brake = S.slack_brake_current_a
+    assert 0.0 < brake < PEAK
+    # slack (tension under the margin) and paying out: braked at the slack brake current, not the floor's 0.6 A
+    v, _, flags = lim.apply(KE * 300.0, 0.0, x(omega=300.0, tension=0.0))
+    assert flags == L.LIMIT_TENSION_LOW
+    assert (v - KE * 300.0) / R == pytest.approx(-brake)
+    # a reel-in phase: braked while it pays out even with tension (the glider's pull fades within 0.15 s)
+    rin = L.LimitInput(250.0, 300.0, 0.0, 80.0, 24.0, True, False, reel_in=True)
+    v, _, _ = lim.apply(KE * 300.0 - 5.0 * R, 0.0, rin)
+    assert (v - KE * 300.0) / R == pytest.approx(-brake)
+    # a stronger brake passes; winding in is not braked; reel-out with tension is not touched
+    v, _, _ = lim.apply(KE * 300.0 - 20.0 * R, 0.0, rin)
+    assert (v - KE * 300.0) / R == pytest.approx(-20.0)
+    assert lim.apply(-16.0, 0.0, L.LimitInput(250.0, -300.0, 0.0, 80.0, 24.0, True, False, reel_in=True))[0] == -16.0
+    assert lim.apply(KE * 300.0 - 10.0 * R, 0.0, x(omega=300.0, tension=80.0))[0] == pytest.approx(KE * 300.0 - 10.0 * R)
+    # the raw back emf says the drum already stopped (the estimate lags): no brake into a reel-in
+    lim.observe_raw(0.0, 0.0, 0.0)
+    assert lim.apply(KE * 50.0, 0.0, x(omega=50.0, tension=0.0))[0] == pytest.approx(
+        KE * 50.0 - R * S.tension_margin_n / (S.winch_ratio_per_m * S.motor_k_t_nm_per_a))
+    # off at 0 A
+    off = L.Limits(S.with_values({'slack_brake_current_a': 0.0}))
+    v, _, _ = off.apply(KE * 300.0, 0.0, x(omega=300.0, tension=0.0))
+    assert (v - KE * 300.0) / R == pytest.approx(-S.tension_margin_n / (S.winch_ratio_per_m * S.motor_k_t_nm_per_a))
 
 
 def test_margin_is_a_setting_and_zero_margin_reaches_the_driver_peak():

@@ -195,6 +195,18 @@ def test_deploy_at_hard_max_switches_to_retrieve_and_retrieve_at_min_stops():
     assert pm.mode == P.MODE_STOP and 'cable_hard_min_m' in pm.reason
 
 
+def test_a_glider_pulling_past_hard_max_is_flown_nose_down_in_any_flying_mode():
+    for mode in (P.MODE_AUTO, P.MODE_ADAPTIVE, P.MODE_RETRIEVE):
+        pm = machine(length=290.0)
+        assert pm.request_mode(mode)[0]
+        d = pm.update(0.02, state(t=0.02, length=455.0, speed=1.5), glider(t=0.02))   # reel-in, still paying out
+        assert d.pitch_setpoint_rad == pytest.approx(S.cable_overrun_pitch_rad)
+        assert 'past cable_hard_max_m 450 m and paying out: nose down' in pm.reason
+        assert pm.limit_flags & L.LIMIT_CABLE_MAX
+        d = pm.update(0.04, state(t=0.04, length=455.0, speed=-1.0), glider(t=0.04))  # coming back: its own pitch
+        assert d.pitch_setpoint_rad > S.cable_overrun_pitch_rad
+
+
 def test_arm_only_after_accepted_request():
     pm = machine()
     assert not pm.arm_wanted(0.0)

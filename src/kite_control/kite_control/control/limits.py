@@ -49,6 +49,7 @@ class LimitInput:
     launch: bool              # storage overdrive allowed
     motor_accel_radps2: float = 0.0   # estimated motor acceleration: predicts the back emf ahead
     applied_voltage_v: Optional[float] = None   # main voltage applied now (with main_current_a: the back emf)
+    reel_in: bool = False     # RETRIEVE, or a cycle's reel-in phase: the drum must not pay out
 
 
 class Limits:
@@ -136,6 +137,14 @@ class Limits:
             # taken up, and unloaded cable is not paid out
             i_floor = s.tension_margin_n / (s.winch_ratio_per_m * s.motor_k_t_nm_per_a)
             main_v = min(main_v, emf - s.motor_resistance_ohm * i_floor)
+            # a drum still paying out in a reel-in, or into slack (the reel-out -> reel-in turn: the glider
+            # stops pulling within 0.15 s, the drum coasts on): brake it. At the raw back emf or the predicted
+            # one, whichever is lower (the estimate lags ~0.1 s and would brake on past zero into a reel-in
+            # run-away). Measured, docs/perf/controller_graph.md section 7: at the retrieve current alone the
+            # drum paid out 3 m of slack in 1.1 s, then reeled it in 1.6 m/s faster than the glider came: 36 A.
+            emf_now = min(emf, emf_ahead) if self._raw_emf_v is None else min(self._raw_emf_v, emf_ahead)
+            if (x.reel_in or x.tension_n < s.tension_margin_n) and emf_now > 0.0 and s.slack_brake_current_a > 0.0:
+                main_v = min(main_v, emf_now - s.motor_resistance_ohm * min(s.slack_brake_current_a, i_lim))
         if x.cable_length_m >= s.cable_hard_max_m:
             flags |= LIMIT_CABLE_MAX
             if x.motor_speed_radps > 0.0:

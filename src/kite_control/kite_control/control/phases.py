@@ -275,13 +275,23 @@ class PhaseMachine:
             flags |= self._fault_bits
 
         main_v, storage_v, pitch = self._law(t_s, dt, state, glider)
+        if (state is not None and not stale and state.cable_length_m >= s.cable_hard_max_m
+                and state.cable_speed_mps > 0.0 and pitch > s.cable_overrun_pitch_rad
+                and (self.mode in FLYING_MODES or self.mode == MODE_FAULT)):
+            # past the hard maximum and still paying out: the glider out-pulls the brake (limits.py), so it is
+            # flown nose down until it stops pulling (measured: ADAPTIVE pulled 1,051 m out at the reel-in pitch)
+            pitch = s.cable_overrun_pitch_rad
+            if not self.reason.endswith('nose down'):
+                self.reason = (f'{MODE_NAMES[self.mode]}: cable {state.cable_length_m:.1f} m past cable_hard_max_m '
+                               f'{s.cable_hard_max_m:g} m and paying out: nose down')
 
         if state is not None and not stale:
             self.limits.observe(state.main_current_a, dt)
             x = L.LimitInput(state.cable_length_m, state.motor_speed_radps, state.main_current_a,
                              state.tension_n, state.battery_voltage_v, self.mode in FLYING_MODES
                              or (self.mode == MODE_FAULT and self._fault_hold), self.mode == MODE_LAUNCH,
-                             state.cable_accel_mps2 * s.winch_ratio_per_m, state.main_applied_voltage_v)
+                             state.cable_accel_mps2 * s.winch_ratio_per_m, state.main_applied_voltage_v,
+                             self.mode == MODE_RETRIEVE or (self.mode in CYCLING_MODES and self.phase == PHASE_REEL_IN))
             main_v, storage_v, lim = self.limits.apply(main_v, storage_v, x)
             flags |= lim
             if self.mode in CYCLING_MODES:

@@ -115,6 +115,10 @@ class ControllerSettings:
                                    'window around that reading\'s back emf this long (the estimate lags), s', 0.0, 5.0)
     limit_guard_lead_s: float = _f(0.04, 'the fast current guard predicts the raw back emf this far ahead from its '
                                    'rate (a 20 ms servo frame plus the latency), s', 0.0, 0.5)
+    cable_overrun_pitch_rad: float = _f(-5 * DEG, 'pitch set-point while the cable is past cable_hard_max_m and '
+                                        'still paying out (the glider out-pulls the brake), rad', -0.5, 0.6)
+    slack_brake_current_a: float = _f(15.0, 'slack tether (estimated tension below tension_margin_n) while the drum '
+                                      'pays out: the drum is braked at this current (0: off), A', 0.0, 40.0)
     cable_break_time_s: float = _f(15.0, 'estimated tension below tension_margin_n this long while flying: cable '
                                    'break, FAULT (longer than any normal slack at a phase turn), s', 0.5, 120.0)
     cable_break_reset_s: float = _f(0.5, 'the cable-break clock stops only after the estimated tension has been '
