@@ -104,7 +104,8 @@ def test_a_drum_paying_out_into_slack_or_in_a_reel_in_is_braked():
     v, _, _ = lim.apply(KE * 300.0 - 20.0 * R, 0.0, rin)
     assert (v - KE * 300.0) / R == pytest.approx(-20.0)
     assert lim.apply(-16.0, 0.0, L.LimitInput(250.0, -300.0, 0.0, 80.0, 24.0, True, False, reel_in=True))[0] == -16.0
-    assert lim.apply(KE * 300.0 - 10.0 * R, 0.0, x(omega=300.0, tension=80.0))[0] == pytest.approx(KE * 300.0 - 10.0 * R)
+    generating = KE * 300.0 - 10.0 * R
+    assert lim.apply(generating, 0.0, x(omega=300.0, tension=80.0))[0] == pytest.approx(generating)
     # the raw back emf says the drum already stopped (the estimate lags): no brake into a reel-in
     lim.observe_raw(0.0, 0.0, 0.0)
     assert lim.apply(KE * 50.0, 0.0, x(omega=50.0, tension=0.0))[0] == pytest.approx(
