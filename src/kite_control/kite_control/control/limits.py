@@ -60,6 +60,7 @@ class Limits:
     def reset(self) -> None:
         self.mean_square_a2 = 0.0                       # rms filter state of the main current (I^2 t)
         self._raw_emf_v: Optional[float] = None        # back emf of the last raw current reading (guard)
+        self._raw_i_a = 0.0                             # and that reading's current
         self._raw_emf_ahead_v: Optional[float] = None  # and predicted limit_guard_lead_s ahead from its rate
         self._over_t: Optional[float] = None           # time of the last reading past (or heading past) the set-point
         self._last_applied_v: Optional[float] = None
@@ -84,6 +85,7 @@ class Limits:
         t0, e0 = self._emfs[0]
         rate = (emf - e0) / (t_s - t0) if t_s - t0 >= 0.5 * GUARD_RATE_WINDOW_S else 0.0
         self._raw_emf_v, self._raw_emf_ahead_v = emf, emf + rate * s.limit_guard_lead_s
+        self._raw_i_a = main_current_a
         # past the set-point now, or heading there within the lead at the voltage applied now
         i_lim = self.current_limit_a()[0]
         i_ahead = (applied_voltage_v - self._raw_emf_ahead_v) / s.motor_resistance_ohm
@@ -162,8 +164,15 @@ class Limits:
         r_i = s.motor_resistance_ohm * i_lim
         emfs = [emf, emf_ahead]
         emf_meas = None
-        if x.applied_voltage_v is not None and abs(x.main_current_a) > i_lim:
+        if self._raw_emf_v is not None:
+            # the raw reading's own pair (current, voltage applied with it): the estimate's current is lag-filtered
+            # (50 ms), and its emf with the present voltage was off by R*di, which fed a 120 ms limit cycle of
+            # -8..-30 A after a release in the graph (measured, docs/perf/controller_graph.md section 7)
+            if abs(self._raw_i_a) > i_lim:
+                emf_meas = self._raw_emf_v
+        elif x.applied_voltage_v is not None and abs(x.main_current_a) > i_lim:
             emf_meas = x.applied_voltage_v - s.motor_resistance_ohm * x.main_current_a
+        if emf_meas is not None:
             emfs.append(emf_meas)
         lo, hi = max(emfs) - r_i, min(emfs) + r_i
         if lo > hi:                       # they disagree by more than the window: trust the measurement

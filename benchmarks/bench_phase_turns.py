@@ -1,0 +1,140 @@
+"""The controller's current at the phase turns, in-process, with the graph's timing (issue 6 full graph, issue 10 soak).
+
+`kite_control.batch` gives the safety one reading per 20 ms control step; the graph's driver judges 125 Hz
+readings, four of them past 29 A in a row trip it. This stand-in keeps that timing without DDS: the plant steps
+8 ms, each step's 1122 reading goes to the driver's own `Safety` and to the controller's fast current guard
+(`Limits.observe_raw`/`guard`, which may send a command between ticks), the estimator sees every encoder
+event, the PhaseMachine runs at 50 Hz, and a command reaches the Sabertooth at the next 20 ms servo frame.
+The airborne start is held until the first non-neutral pulse, as the sim node does.
+
+Per configuration: the driver trip (time, or none), the largest true main current, the 8 ms samples above the
+26 A set-point, cycles and mean electrical power. Writes docs/benchmarks/phase_turns.json.
+    python benchmarks/bench_phase_turns.py [--duration S]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+from kite_control.batch import _estimator, controller_settings
+from kite_control.control import phases as P
+from kite_control.control.glider import GliderInfo
+from kite_control.estimation.base import SensorSample
+from kite_sim.plant import Plant
+from kite_sim.scenario import load_scenario
+from kite_winch_driver.conversions import (
+    current_from_1122_ratio,
+    pulse_from_voltage,
+    voltage_from_1135,
+    voltage_from_pulse,
+)
+from kite_winch_driver.safety import MAIN_OVERCURRENT, Safety
+
+READING_S, CONTROL_S, FRAME_S, TELEMETRY_S = 0.008, 0.02, 0.02, 0.2
+SET_POINT_A = 26.0
+RELAY = ['controller.cable_min_m=95', 'controller.cable_max_m=115', 'controller.storage_current_a=0',
+         'controller.deploy_current_a=20', 'controller.main_current_cont_a=12.5', 'sim.start=airborne']
+CONFIGS = {   # name: (scenario, overrides)
+    'full-graph test (thesis defaults: retrieve 5 A at 1 deg), relay 95-115 m': (
+        'thesis-6.4c', RELAY + ['controller.retrieve_current_a=5', 'controller.pitch_retrieve_rad=0.01745']),
+    'thesis-6.4c set-points (retrieve 3 A at -3 deg), relay 95-115 m': (
+        'thesis-6.4c', RELAY + ['controller.retrieve_current_a=3', 'controller.pitch_retrieve_rad=-0.0524']),
+    'soak (baseline, the node defaults)': ('baseline', ['sim.start=airborne', 'controller.main_current_cont_a=12.5']),
+}
+
+
+def run(scenario: str, overrides, duration_s: float) -> dict:
+    sc = load_scenario(scenario, list(overrides))
+    settings = controller_settings(sc)
+    _, est = _estimator(sc)
+    plant, pm, safety = Plant(sc), P.PhaseMachine(settings), Safety()
+    plant.lock_winch(True)
+    held, requested = True, False
+    t = next_control = next_frame = next_telemetry = 0.0
+    glider = state = pending = None
+    command_v, pulse_us = 0.0, 1500.0
+    last = None                      # (count, event time) repeated while the encoder is silent (driver keep-alive)
+    max_i, over, trip = 0.0, 0, None
+    while t < duration_s:
+        if not held:
+            plant.step(READING_S)
+        t += READING_S
+        truth, a = plant.truth(), plant.analog()
+        i_main, v_bat = current_from_1122_ratio(a.main_current_ratio), voltage_from_1135(a.battery_sensor_v)
+        v_applied = voltage_from_pulse(pulse_us, v_bat)
+        safety.on_analog(t, a.main_current_ratio, a.storage_current_ratio, a.battery_sensor_v)
+        if safety.faults & MAIN_OVERCURRENT:
+            trip = round(t, 3)
+            break
+        if not held:
+            max_i = max(max_i, abs(truth.main_current_a))
+            over += abs(truth.main_current_a) > SET_POINT_A
+        events = [(e.position, e.event_time_s) for e in plant.encoder_events()]
+        if not events:
+            events = [last] if last else [(int(plant.encoder.reported), t)]   # the 1047's position on attach
+        for count, event_t in events:
+            state = est.update(SensorSample(t_s=t, encoder_count=count, encoder_event_time_s=event_t,
+                                            main_current_a=i_main,
+                                            storage_current_a=current_from_1122_ratio(a.storage_current_ratio),
+                                            battery_voltage_v=v_bat, main_applied_voltage_v=v_applied,
+                                            storage_applied_voltage_v=0.0))
+            last = (count, event_t)
+        pm.limits.observe_raw(t, i_main, v_applied)
+        if requested and pm.mode != P.MODE_STOP:
+            v, flag = pm.limits.guard(t, command_v)
+            if flag and abs(v - command_v) > 0.05:          # the node's GUARD_MIN_CHANGE_V
+                command_v = pending = v
+        if t >= next_telemetry - 1e-9:
+            glider = GliderInfo(t_s=t, link_ok=True, relative_altitude_m=truth.height_m,
+                                airspeed_mps=truth.airspeed_mps, pitch_rad=truth.pitch_rad)
+            next_telemetry += TELEMETRY_S
+        if t >= next_control - 1e-9:
+            next_control += CONTROL_S
+            if not requested and state is not None and state.valid:
+                requested = pm.request_mode(P.MODE_AUTO, P.Context(t, state, glider, 0))[0]
+            d = pm.update(t, state, glider, 0)
+            command_v = d.main_voltage_v
+            if pm.mode != P.MODE_STOP:
+                command_v = pm.limits.guard(t, command_v)[0]
+            pending = command_v
+            if requested:
+                plant.set_pitch_setpoint(d.pitch_setpoint_rad)
+        if t >= next_frame - 1e-9:
+            next_frame += FRAME_S
+            if pending is not None:
+                pulse_us, _ = pulse_from_voltage(pending, v_bat if v_bat > 1.0 else 24.0)
+                plant.set_pulses(pulse_us, 1500.0)
+                pending = None
+                if held and abs(pulse_us - 1500.0) > 0.5:
+                    held = False
+                    plant.lock_winch(False)
+    cycles = pm.accounting.as_list()[1:]            # the first starts off the relay
+    duration = sum(c['duration_s'] for c in cycles)
+    return {'scenario': scenario, 'overrides': list(overrides), 'sim_s': round(t, 2), 'driver_trip_s': trip,
+            'max_true_main_current_a': round(max_i, 1), 'samples_over_26_a': over,
+            'cycles': len(cycles), 'final_mode': P.MODE_NAMES[pm.mode],
+            'mean_elec_power_w': round(sum(c['elec_energy_generated_j'] for c in cycles) / duration, 1)
+            if duration > 0 else None}
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--duration', type=float, default=600.0)
+    ap.add_argument('--out', default='docs/benchmarks/phase_turns.json')
+    a = ap.parse_args()
+    out = {'duration_s': a.duration, 'load_average_before': os.getloadavg()[0], 'runs': {}}
+    for name, (scenario, overrides) in CONFIGS.items():
+        t0 = time.perf_counter()
+        r = run(scenario, overrides, a.duration)
+        r['wall_s'] = round(time.perf_counter() - t0, 1)
+        out['runs'][name] = r
+        print(name, json.dumps(r))
+    with open(a.out, 'w') as f:
+        json.dump(out, f, indent=1)
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
