@@ -1,32 +1,25 @@
 """The full graph as separate processes (sim, winch_driver with the sim backend, estimator, controller,
 mavlink_bridge) over DDS and MAVLink/UDP: AUTO at 22 m/s generates net positive electrical energy over
-at least 5 cycles. Long (about 10 minutes of real time): marked soak, run by `make soak`.
+at least 5 cycles. About 3 minutes of real time (six ~29 s cycles and the start), in `make test`.
 
 Figures (cycles, energy per cycle, mean electrical power, faults, peak true current, the moment the
 sim unlocked the winch) are printed and, when $KITE_FULL_GRAPH_JSON names a file, written there as JSON
 (docs/perf/controller_graph.md was written from it)."""
 import json
 import os
-import socket
 import threading
 import time
 from collections import deque
 
 import pytest
 
-from helpers.procs import start_node
+from helpers.procs import free_udp_port, start_node
 from helpers.ros import Watcher
 
-pytestmark = [pytest.mark.integration, pytest.mark.soak, pytest.mark.timeout(900)]
+pytestmark = [pytest.mark.integration, pytest.mark.timeout(900)]
 GEAR = '2.0'   # the thesis glider and winch at gear 2 (thesis-6.4c's sim scenario, 22 m/s); set-points below
 CYCLES_WANTED = 6  # the first cycle starts off the relay (the airborne start at 100 m): 5 whole ones after it
 DRIVER_SELF_CLEARING = 1 | 256   # COMMAND_STALE, NOT_ARMED: the controller re-arms those itself
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 def test_auto_generates_over_five_cycles_at_22_mps():
@@ -90,7 +83,7 @@ def test_auto_generates_over_five_cycles_at_22_mps():
         done = w.wait_for(lambda: (w.last('/controller/status') is not None
                                    and (w.last('/controller/status').cycle_count >= CYCLES_WANTED
                                         or w.last('/controller/status').mode == ControllerStatus.MODE_FAULT)),
-                          720.0)
+                          600.0)
         st = w.last('/controller/status')
         logs = '\n'.join(p.name + ':\n' + p.output()[-3000:] for p in procs)
         cycles = [c for c in st.cycles if c.index >= 2] if st else []   # the first starts off the relay
