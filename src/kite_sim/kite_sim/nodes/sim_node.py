@@ -29,6 +29,7 @@ from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from kite_common.node_params import ParamTable
 from kite_common.params import ParamSpec
 from kite_common.qos import STREAM
+from kite_common.realtime import request_realtime
 from kite_interfaces.msg import HwAnalog, HwEncoder, HwServo, SimTruth
 from kite_interfaces.srv import SimFault
 from kite_sim.mavlink_emulator import EmulatorSettings, MavlinkEmulator
@@ -58,7 +59,7 @@ SPECS = [
               '(default Riddell Airfield, thesis 10.4, approximate); a change takes effect on /sim/reset', -90.0, 90.0),
     ParamSpec('home_lon_deg', 144.68, 'longitude of the winch (scenario site.lon_deg)', -180.0, 180.0),
     ParamSpec('home_alt_m', 300.0, 'altitude of the winch above mean sea level (scenario site.alt_m)', -500.0, 9000.0),
-    ParamSpec('realtime_priority', 10, 'SCHED_FIFO priority of the stepping thread (0: normal scheduling); needs '
+    ParamSpec('realtime_priority', 10, 'SCHED_FIFO priority of the node\'s threads (0: normal scheduling); needs '
               'CAP_SYS_NICE, else `nice` is tried', 0, 99, read_only=True),
     ParamSpec('nice', -10, 'niceness of the stepping thread when it is not real-time (below 0 needs CAP_SYS_NICE)',
               -20, 19, read_only=True),
@@ -134,21 +135,20 @@ class SimNode(Node):
 
     # ---- set-up ----------------------------------------------------------------------------
     def _ask_cpu(self, rt_priority: int, nice: int) -> str:
-        """Scheduling for this thread (which steps the plant) and the executor threads it starts.
+        """Scheduling for this process's threads: the stepping one, the executor's and the DDS receive threads.
 
         On a busy machine a normal thread wakes up to 10 ms late (docs/perf/sim_node.md); SCHED_FIFO makes
-        the 100 Hz step preempt batch work. The node uses ~15 % of a core, and the kernel's real-time
-        throttling (sched_rt_runtime_us) bounds what a runaway loop could take."""
+        the 100 Hz step preempt batch work. The DDS threads too: with them at normal scheduling a soak under
+        load got no servo frame for 0.22 s, the Sabertooth model's R/C failsafe stopped the drive at 2.2 m/s
+        and the braking current tripped the driver (docs/reliability.md, soak, third round), a starvation the
+        real Sabertooth, fed by the servo controller's hardware, does not have. The node uses ~15 % of a core,
+        and the kernel's real-time throttling (sched_rt_runtime_us) bounds what a runaway loop could take."""
         log = self.get_logger()
         if rt_priority > 0:
-            try:
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(rt_priority))  # Linux: this thread
-            except (OSError, AttributeError) as exc:
-                log.warning(f'realtime_priority {rt_priority} refused ({exc}); trying nice {nice}')
-            else:
-                # this thread and those it starts (the executor's); the DDS threads stay as they are
-                # (all of them at SCHED_FIFO measured no better: docs/perf/sim_node.md)
-                return f'SCHED_FIFO {rt_priority}'
+            got = request_realtime(rt_priority, all_threads=True)
+            if 'refused' not in got:
+                return got
+            log.warning(f'realtime_priority {rt_priority}: {got}; trying nice {nice}')
 
         try:
             os.setpriority(os.PRIO_PROCESS, 0, nice)
