@@ -9,6 +9,8 @@ from collections import defaultdict
 
 from kite_control.mavlink import mavlink
 
+from helpers.procs import free_udp_port  # noqa: F401  (re-exported for the tests here)
+
 
 class FakeAutopilot:
     def __init__(self, bridge_port: int, rate_hz: float = 10.0):
@@ -99,12 +101,3 @@ class FakeAutopilot:
         self._stop.set()
         self._thread.join(2)
         self.sock.close()
-
-
-def free_udp_port() -> int:
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(('127.0.0.1', 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
-

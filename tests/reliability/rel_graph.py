@@ -6,20 +6,13 @@ from __future__ import annotations
 import math
 import os
 import signal
-import socket
 import time
 from typing import Dict, List, Optional
 
-from helpers.procs import Proc, start_node
+from helpers.procs import Proc, free_udp_port, start_node
 from helpers.ros import Watcher
 
 NEUTRAL_US = 1500.0
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 def neutral(truth) -> bool:

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import math
 import os
-import socket
 import time
 from typing import Callable, List, Optional
 
@@ -11,16 +10,12 @@ os.environ.setdefault('MAVLINK20', '1')
 from pymavlink import mavutil  # noqa: E402  (MAVLINK20 must be set before the import)
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
+from helpers.procs import free_udp_port  # noqa: F401  (re-exported for the tests here)
+
 IGNORE_RATES_AND_THRUST = (mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
                            | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE
                            | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE
                            | mavlink.ATTITUDE_TARGET_TYPEMASK_THROTTLE_IGNORE)
-
-
-def free_udp_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(('127.0.0.1', 0))
-        return s.getsockname()[1]
 
 
 def pitch_quaternion(pitch_rad: float) -> List[float]:
