@@ -123,9 +123,12 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--duration', type=float, default=600.0)
     ap.add_argument('--out', default='docs/benchmarks/phase_turns.json')
+    ap.add_argument('--only', default='', help='run only the configurations whose name contains this')
     a = ap.parse_args()
     out = {'duration_s': a.duration, 'load_average_before': os.getloadavg()[0], 'runs': {}}
     for name, (scenario, overrides) in CONFIGS.items():
+        if a.only not in name:
+            continue
         t0 = time.perf_counter()
         r = run(scenario, overrides, a.duration)
         r['wall_s'] = round(time.perf_counter() - t0, 1)

@@ -40,7 +40,9 @@ def test_continuous_current_i2t_lowers_limit_after_overload():
         lim.observe(-20.0, 0.1)
     assert lim.rms_current_a > 12.5
     v, _, flags = lim.apply(0.0, 0.0, x(omega=400.0))
-    assert (v - KE * 400.0) / R == pytest.approx(-12.5)
+    # held the margin under the rating, where the driver's own I^2 t trips
+    assert S.main_current_cont_margin_a == pytest.approx(1.0)
+    assert (v - KE * 400.0) / R == pytest.approx(-11.5)
     assert flags & L.LIMIT_CURRENT_CONT
     for _ in range(300):                       # cools down at zero current
         lim.observe(0.0, 0.1)

@@ -11,7 +11,8 @@ Each rule clips the main drive voltage through the steady motor equation i = (V 
   29 A after a few readings, so the controller must never be the one to cross it), the back emf taken
   at the motor speed predicted limit_speed_lead_s ahead from the estimated acceleration (the
   estimate lags the drum: measured 0.17 m/s at 1.3 m/s^2, i.e. ~1 A of error per 0.1 s of lag);
-- the continuous rating as an rms (I^2 t) filter of the measured current;
+- the continuous rating as an rms (I^2 t) filter of the measured current, held main_current_cont_margin_a under it
+  (the driver's I^2 t trips at the rating);
 - voltage: never beyond the drive limit nor the battery voltage.
 """
 from __future__ import annotations
@@ -116,8 +117,11 @@ class Limits:
     def current_limit_a(self) -> Tuple[float, int]:
         s = self.settings
         peak = max(0.0, s.main_current_peak_a - s.main_current_margin_a)   # the set-point under the trip
-        if self.rms_current_a >= s.main_current_cont_a and s.main_current_cont_a < peak:
-            return s.main_current_cont_a, LIMIT_CURRENT_CONT
+        # and the continuous set-point main_current_cont_margin_a under the rating, where the driver's own I^2 t
+        # trips: at the rating itself the two filters tied and the driver tripped after 57 minutes of soak (measured)
+        cont = max(0.0, s.main_current_cont_a - s.main_current_cont_margin_a)
+        if self.rms_current_a >= cont and cont < peak:
+            return cont, LIMIT_CURRENT_CONT
         return peak, LIMIT_CURRENT_PEAK
 
     def observe(self, main_current_a: float, dt_s: float) -> None:

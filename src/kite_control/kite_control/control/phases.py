@@ -311,7 +311,10 @@ class PhaseMachine:
         mode = self.mode
         if mode == MODE_STOP or (mode == MODE_FAULT and not self._fault_hold) or st is None:
             vm, vs = stop_voltages(tm, *self._old)
-            return vm, vs, self.pitch_retrieve_now_rad
+            # the stopped winch holds the tether: the glider is flown as a kite on it (at the retrieve pitch it
+            # sank to the ground in 75 s, measured), except after a cable break, where it flies free
+            free = mode == MODE_FAULT and self._fault_bits & L.LIMIT_CABLE_BREAK
+            return vm, vs, self.pitch_retrieve_now_rad if free else s.pitch_hold_rad
         if mode == MODE_LAUNCH:
             if st.cable_length_m <= s.cable_hard_min_m:
                 self._enter(MODE_STOP, t_s, f'STOP: cable at cable_hard_min_m {s.cable_hard_min_m:g} m in launch')

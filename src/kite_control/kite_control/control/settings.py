@@ -48,7 +48,8 @@ class ControllerSettings:
     main_current_peak_a: float = _f(29.0, 'main drive peak current, A (Table 6.3), where the driver trips; the '
                                     'limits stay main_current_margin_a below it', 1.0, 60.0)
     main_current_cont_a: float = _f(12.5, 'main drive continuous (rms, I^2 t) current limit, A', 1.0, 60.0)
-    thermal_time_constant_s: float = _f(600.0, 'time constant of the I^2 t (rms) current filter, s', 1.0, 7200.0)
+    thermal_time_constant_s: float = _f(900.0, 'time constant of the I^2 t (rms) current filter, s (the driver\'s '
+                                        'heating model has 900 s)', 1.0, 7200.0)
     tension_margin_n: float = _f(5.0, 'tension margin above zero: below it the winch stops pulling, N',
                                  0.0, 500.0)
     main_voltage_max_v: float = _f(24.0, 'main drive voltage limit (and never above the battery), V', 0.0, 48.0)
@@ -109,12 +110,17 @@ class ControllerSettings:
     # safety (limits.py, supervision.py): appended here, owned with the safe-reactions table of docs/controller.md
     main_current_margin_a: float = _f(3.0, 'the hard limits keep the predicted main current this far below '
                                       'main_current_peak_a (the driver trips there), A', 0.0, 20.0)
+    main_current_cont_margin_a: float = _f(1.0, 'the continuous-current limit holds the rms this far below '
+                                           'main_current_cont_a (the driver\'s I^2 t trips there), A', 0.0, 20.0)
     limit_speed_lead_s: float = _f(0.15, 'the current limits predict the motor speed this far ahead from the '
                                    'estimated acceleration (estimate lag + one control period), s', 0.0, 1.0)
     limit_guard_hold_s: float = _f(0.3, 'after a raw current reading past the set-point the command stays in the '
                                    'window around that reading\'s back emf this long (the estimate lags), s', 0.0, 5.0)
     limit_guard_lead_s: float = _f(0.04, 'the fast current guard predicts the raw back emf this far ahead from its '
                                    'rate (a 20 ms servo frame plus the latency), s', 0.0, 0.5)
+    pitch_hold_rad: float = _f(10 * DEG, 'pitch set-point in STOP and in a FAULT that ramps the drives to zero: the '
+                               'glider flown as a kite on the stopped winch (a cable break keeps the retrieve pitch), '
+                               'rad', -0.5, 0.6)
     cable_overrun_pitch_rad: float = _f(-5 * DEG, 'pitch set-point while the cable is past cable_hard_max_m and '
                                         'still paying out (the glider out-pulls the brake), rad', -0.5, 0.6)
     slack_brake_current_a: float = _f(15.0, 'slack tether (estimated tension below tension_margin_n) while the drum '
