@@ -216,6 +216,9 @@ def test_stop_and_a_ramped_fault_fly_the_glider_as_a_kite_on_the_stopped_winch()
     assert pm.mode == P.MODE_FAULT and 'driver fault' in pm.reason
     assert d.pitch_setpoint_rad == pytest.approx(S.pitch_hold_rad)
     assert S.pitch_hold_rad == pytest.approx(math.radians(10.0))
+    # on the ground it stays there: the low retrieve pitch, not a kite's
+    pm = P.PhaseMachine(S)
+    assert pm.update(0.0, state(), glider(alt=0.3)).pitch_setpoint_rad == pytest.approx(S.pitch_retrieve_rad)
 
 
 def test_arm_only_after_accepted_request():
