@@ -207,9 +207,9 @@ def test_a_glider_pulling_past_hard_max_is_flown_nose_down_in_any_flying_mode():
         assert d.pitch_setpoint_rad > S.cable_overrun_pitch_rad
 
 
-def test_stop_and_a_ramped_fault_fly_the_glider_as_a_kite_on_the_stopped_winch():
+def test_a_ramped_fault_flies_the_glider_as_a_kite_on_the_stopped_winch():
     pm = machine()
-    assert pm.update(0.02, state(t=0.02), glider(t=0.02)).pitch_setpoint_rad == pytest.approx(S.pitch_hold_rad)
+    assert pm.update(0.02, state(t=0.02), glider(t=0.02)).pitch_setpoint_rad == pytest.approx(S.pitch_retrieve_rad)
     assert pm.request_mode(P.MODE_AUTO)[0]
     pm.update(0.04, state(t=0.04, speed=3.0), glider(t=0.04))
     d = pm.update(0.06, state(t=0.06, speed=3.0), glider(t=0.06), driver_faults=4)    # MAIN_OVERCURRENT
@@ -217,8 +217,8 @@ def test_stop_and_a_ramped_fault_fly_the_glider_as_a_kite_on_the_stopped_winch()
     assert d.pitch_setpoint_rad == pytest.approx(S.pitch_hold_rad)
     assert S.pitch_hold_rad == pytest.approx(math.radians(10.0))
     # on the ground it stays there: the low retrieve pitch, not a kite's
-    pm = P.PhaseMachine(S)
-    assert pm.update(0.0, state(), glider(alt=0.3)).pitch_setpoint_rad == pytest.approx(S.pitch_retrieve_rad)
+    d = pm.update(0.08, state(t=0.08), glider(t=0.08, alt=0.3), driver_faults=4)
+    assert pm.mode == P.MODE_FAULT and d.pitch_setpoint_rad == pytest.approx(S.pitch_retrieve_rad)
 
 
 def test_arm_only_after_accepted_request():

@@ -311,12 +311,13 @@ class PhaseMachine:
         mode = self.mode
         if mode == MODE_STOP or (mode == MODE_FAULT and not self._fault_hold) or st is None:
             vm, vs = stop_voltages(tm, *self._old)
-            # the stopped winch holds the tether: an airborne glider is flown as a kite on it (at the retrieve pitch
-            # it sank to the ground in 75 s, measured), except after a cable break, where it flies free; one on
-            # the ground stays there (nose down: at 10 deg the wind would lift it off the braked winch)
-            free = mode == MODE_FAULT and self._fault_bits & L.LIMIT_CABLE_BREAK
-            airborne = glider is not None and not glider.on_ground(s.ground_altitude_m)
-            return vm, vs, s.pitch_hold_rad if airborne and not free else self.pitch_retrieve_now_rad
+            # after a FAULT the stopped winch holds the tether: an airborne glider is flown as a kite on it (at the
+            # retrieve pitch it sank to the ground in 75 s, measured), except after a cable break, where it flies
+            # free. STOP is the operator's: the retrieve pitch, which keeps a glider on the ground there (at 10 deg
+            # the wind lifted it off the braked winch: the console e2e test's LAUNCH was refused)
+            kite = (mode == MODE_FAULT and not self._fault_bits & L.LIMIT_CABLE_BREAK
+                    and glider is not None and not glider.on_ground(s.ground_altitude_m))
+            return vm, vs, s.pitch_hold_rad if kite else self.pitch_retrieve_now_rad
         if mode == MODE_LAUNCH:
             if st.cable_length_m <= s.cable_hard_min_m:
                 self._enter(MODE_STOP, t_s, f'STOP: cable at cable_hard_min_m {s.cable_hard_min_m:g} m in launch')

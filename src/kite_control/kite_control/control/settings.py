@@ -118,8 +118,8 @@ class ControllerSettings:
                                    'window around that reading\'s back emf this long (the estimate lags), s', 0.0, 5.0)
     limit_guard_lead_s: float = _f(0.04, 'the fast current guard predicts the raw back emf this far ahead from its '
                                    'rate (a 20 ms servo frame plus the latency), s', 0.0, 0.5)
-    pitch_hold_rad: float = _f(10 * DEG, 'pitch set-point in STOP and in a FAULT that ramps the drives to zero: the '
-                               'glider flown as a kite on the stopped winch (a cable break keeps the retrieve pitch), '
+    pitch_hold_rad: float = _f(10 * DEG, 'pitch set-point of an airborne glider in a FAULT that ramps the drives to '
+                               'zero: flown as a kite on the stopped winch (a cable break keeps the retrieve pitch), '
                                'rad', -0.5, 0.6)
     cable_overrun_pitch_rad: float = _f(-5 * DEG, 'pitch set-point while the cable is past cable_hard_max_m and '
                                         'still paying out (the glider out-pulls the brake), rad', -0.5, 0.6)
