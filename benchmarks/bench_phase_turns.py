@@ -54,7 +54,7 @@ def run(scenario: str, overrides, duration_s: float) -> dict:
     held, requested = True, False
     t = next_control = next_frame = next_telemetry = 0.0
     glider = state = pending = None
-    command_v, pulse_us = 0.0, 1500.0
+    pulse_us = 1500.0
     last = None                      # (count, event time) repeated while the encoder is silent (driver keep-alive)
     max_i, over, trip = 0.0, 0, None
     while t < duration_s:
@@ -81,11 +81,9 @@ def run(scenario: str, overrides, duration_s: float) -> dict:
                                             battery_voltage_v=v_bat, main_applied_voltage_v=v_applied,
                                             storage_applied_voltage_v=0.0))
             last = (count, event_t)
-        pm.limits.observe_raw(t, i_main, v_applied)
-        if requested and pm.mode != P.MODE_STOP:
-            v, flag = pm.limits.guard(t, command_v)
-            if flag and abs(v - command_v) > 0.05:          # the node's GUARD_MIN_CHANGE_V
-                command_v = pending = v
+        v = pm.on_raw_reading(t, i_main, v_applied)        # the fast current guard, as the node calls it
+        if v is not None and requested:
+            pending = v
         if t >= next_telemetry - 1e-9:
             glider = GliderInfo(t_s=t, link_ok=True, relative_altitude_m=truth.height_m,
                                 airspeed_mps=truth.airspeed_mps, pitch_rad=truth.pitch_rad)
@@ -94,13 +92,9 @@ def run(scenario: str, overrides, duration_s: float) -> dict:
             next_control += CONTROL_S
             if not requested and state is not None and state.valid:
                 requested = pm.request_mode(P.MODE_AUTO, P.Context(t, state, glider, 0))[0]
-            d = pm.update(t, state, glider, 0)
-            command_v = d.main_voltage_v
-            if pm.mode != P.MODE_STOP:
-                command_v = pm.limits.guard(t, command_v)[0]
-            pending = command_v
+            pending = pm.update(t, state, glider, 0).main_voltage_v
             if requested:
-                plant.set_pitch_setpoint(d.pitch_setpoint_rad)
+                plant.set_pitch_setpoint(pm.demand.pitch_setpoint_rad)
         if t >= next_frame - 1e-9:
             next_frame += FRAME_S
             if pending is not None:

@@ -221,6 +221,25 @@ def test_a_ramped_fault_flies_the_glider_as_a_kite_on_the_stopped_winch():
     assert pm.mode == P.MODE_FAULT and d.pitch_setpoint_rad == pytest.approx(S.pitch_retrieve_rad)
 
 
+def test_a_raw_reading_past_the_set_point_gives_a_command_between_ticks_and_the_tick_keeps_it():
+    R = S.motor_resistance_ohm
+    peak = S.main_current_peak_a - S.main_current_margin_a
+    pm = machine()
+    assert pm.on_raw_reading(0.01, -30.0, 4.0) is None                 # STOP: the guard does not act
+    assert pm.request_mode(P.MODE_AUTO)[0]
+    sent = pm.update(0.02, state(t=0.02, speed=1.0), glider(t=0.02)).main_voltage_v   # reel-out, Figure 10.8
+    assert pm.on_raw_reading(0.03, -20.0, sent) is None               # the current asked for: nothing to send
+    v = pm.on_raw_reading(0.04, -30.0, sent)                          # the drum sped up: -30 A at that voltage
+    emf = sent + R * 30.0                                             # eq 3.25
+    # at once inside the 26 A window around that emf (and its prediction, which only tightens it)
+    assert v is not None and v > sent and -peak - 1e-9 <= (v - emf) / R < 0.0
+    assert pm.demand.main_voltage_v == v
+    assert pm.on_raw_reading(0.045, -30.0, sent) is None              # the same window again: nothing new
+    d = pm.update(0.06, state(t=0.06, speed=1.0), glider(t=0.06))     # the tick's own demand stays in the window
+    assert (d.main_voltage_v - emf) / R >= -peak - 1e-9
+    assert pm.limit_flags & L.LIMIT_CURRENT_PEAK
+
+
 def test_arm_only_after_accepted_request():
     pm = machine()
     assert not pm.arm_wanted(0.0)

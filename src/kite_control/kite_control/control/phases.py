@@ -36,6 +36,7 @@ CYCLING_MODES = (MODE_AUTO, MODE_ADAPTIVE)
 # WinchSensors FAULT_* bits that are not faults for the controller: the watchdog latch and the
 # not-armed hold are cleared by the controller itself (WinchCommand.arm).
 DRIVER_SELF_CLEARING = 1 | 256
+GUARD_MIN_CHANGE_V = 0.05   # the fast current guard sends a command between ticks only for a real change
 ARM_WINDOW_S = 0.25
 
 
@@ -300,9 +301,25 @@ class PhaseMachine:
                 if closed is not None:
                     self.reason = (f'cycle {closed.index}: {closed.mean_elec_power_w:.1f} W electrical, '
                                    f'{closed.mean_mech_power_w:.1f} W mechanical')
+        if self.mode != MODE_STOP:
+            main_v, flag = self.limits.guard(t_s, main_v)   # the raw current's window, while it holds
+            flags |= flag
         self.limit_flags = flags
         self.demand = Demand(main_v, storage_v, pitch)
         return self.demand
+
+    def on_raw_reading(self, t_s: float, main_current_a: float, applied_voltage_v: float) -> Optional[float]:
+        """One raw /winch/sensors reading (125 Hz) into the fast current guard (limits.py). Returns the main
+        voltage to send at once, between control ticks, when the guard moves the last demand by more than
+        GUARD_MIN_CHANGE_V; else None."""
+        self.limits.observe_raw(t_s, main_current_a, applied_voltage_v)
+        if self.mode == MODE_STOP:
+            return None
+        v, flag = self.limits.guard(t_s, self.demand.main_voltage_v)
+        if not flag or abs(v - self.demand.main_voltage_v) <= GUARD_MIN_CHANGE_V:
+            return None
+        self.demand = replace(self.demand, main_voltage_v=v)
+        return v
 
     def _law(self, t_s: float, dt: float, st: Optional[StateEstimate],
              glider: Optional[GliderInfo]) -> Tuple[float, float, float]:

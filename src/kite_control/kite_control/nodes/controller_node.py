@@ -53,7 +53,6 @@ NODE_SPECS = [
     realtime_spec(20),
 ]
 # Any reliability on the publisher side matches a best-effort subscriber.
-GUARD_MIN_CHANGE_V = 0.05   # the fast current loop sends a command between ticks only for a real change
 INPUT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 STATE_FIELDS = [f.name for f in fields(StateEstimate) if f.name != 't_s']
 
@@ -155,12 +154,8 @@ class ControllerNode(Node):
         self._faults = msg.fault_flags
         # the fast inner current loop (limits.py guard): each raw reading past the set-point re-clamps the
         # last command at once, not at the next control tick on the (lagging) estimate
-        now = self._now()
-        self.pm.limits.observe_raw(now, msg.main_current_a, msg.main_applied_voltage_v)
-        if self._last_cmd is None or self.pm.mode == P.MODE_STOP:
-            return
-        v, flag = self.pm.limits.guard(now, self._last_cmd.main_voltage_v)
-        if flag and abs(v - self._last_cmd.main_voltage_v) > GUARD_MIN_CHANGE_V:
+        v = self.pm.on_raw_reading(self._now(), msg.main_current_a, msg.main_applied_voltage_v)
+        if v is not None and self._last_cmd is not None:
             self.guard_commands += 1
             self._publish(v, self._last_cmd.storage_voltage_v, self._last_cmd.arm)
 
@@ -204,11 +199,7 @@ class ControllerNode(Node):
         # drives neutral under a controller that believes it is cycling); never after an e-stop
         relatch = bool(self._faults & P.DRIVER_SELF_CLEARING) and not (self._faults & ~P.DRIVER_SELF_CLEARING) \
             and self.pm.mode not in (P.MODE_STOP, P.MODE_FAULT)
-        main_v = d.main_voltage_v
-        if self.pm.mode != P.MODE_STOP:
-            main_v, flag = self.pm.limits.guard(ctx.t_s, main_v)   # the raw current's window, while it holds
-            self.pm.limit_flags |= flag
-        t_cmd = self._publish(main_v, d.storage_voltage_v, self.pm.arm_wanted(ctx.t_s) or relatch)
+        t_cmd = self._publish(d.main_voltage_v, d.storage_voltage_v, self.pm.arm_wanted(ctx.t_s) or relatch)
         self._cmd_times.append(t_cmd)
         fresh = ctx.state is not None and t_cmd - ctx.state.t_s < self.pm.settings.estimate_timeout_s
         if self._state_stamp_s and fresh:
