@@ -45,12 +45,13 @@ def test_soak_auto(tmp_path):
     from kite_interfaces.msg import ControllerStatus as CS
     from kite_interfaces.msg import WinchCommand
     g = Graph(str(tmp_path), driver_args=[a for kv in DRIVER_PARAMS for a in ('-p', kv)]).start('soak_watcher')
+    base, last, faults, cycles, rate = {}, {}, [], None, []   # faults: unplanned FAULTs, re-armed so the run goes on
+    t0 = time.monotonic()
+    ended = None              # why the hour ended early: the figures gathered so far are still recorded below
     try:
         g.wait_cycling()
         t0 = time.monotonic()
         warm = t0 + min(120.0, 0.1 * SOAK_S)
-        base, last = {}, {}
-        faults = []                 # unplanned FAULTs: recorded, re-armed so the run goes on, then fail the test
         while time.monotonic() - t0 < SOAK_S:
             time.sleep(5.0)
             for n, p in g.procs.items():
@@ -63,10 +64,13 @@ def test_soak_auto(tmp_path):
             if st.mode != CS.MODE_AUTO:
                 faults.append((round(time.monotonic() - t0, 1), st.last_transition_reason))
                 rearm(g)
-        cycles = g.w.last('/controller/status').cycle_count
         diag = g.wait_diag('controller', 'control_rate_hz', time.time(), 5.0, min_level=0)
         rate = [kv.value for s in diag.status for kv in s.values if kv.key == 'control_rate_hz'] if diag else []
+    except AssertionError as e:
+        ended = e
     finally:
+        st = g.w.last('/controller/status')
+        cycles = st.cycle_count if st else None
         rcs = g.stop()
     growth = {n: (last[n] - base[n]) / base[n] for n in base}
     seqs, stamps = [], []
@@ -76,15 +80,18 @@ def test_soak_auto(tmp_path):
         stamps.append(c.header.stamp.sec + c.header.stamp.nanosec * 1e-9)
     gaps = [b - a for a, b in zip(stamps, stamps[1:], strict=False)]
     missed = sum(1 for d in gaps if d > 1.5 * CONTROL_PERIOD_S)
-    expected = seqs[-1] - seqs[0] + 1
-    record('soak AUTO', duration_s=SOAK_S, driver_params=DRIVER_PARAMS, cycles=cycles,
+    expected = seqs[-1] - seqs[0] + 1 if seqs else 0
+    record('soak AUTO', duration_s=SOAK_S, ran_s=round(time.monotonic() - t0, 1),
+           ended_early=str(ended)[:300] if ended else None, driver_params=DRIVER_PARAMS, cycles=cycles,
            rss_start_kb=base, rss_end_kb=last,
            rss_growth_pct={n: round(100 * v, 2) for n, v in growth.items()},
            commands=len(seqs), commands_expected=expected, unplanned_faults=faults, missed_deadlines=missed,
-           missed_pct=round(100.0 * missed / max(1, len(gaps)), 4), max_interval_ms=round(1e3 * max(gaps), 1),
+           missed_pct=round(100.0 * missed / max(1, len(gaps)), 4),
+           max_interval_ms=round(1e3 * max(gaps, default=0.0), 1),
            control_rate_hz=rate, recorder_rc=rcs.get('recorder'))
     assert rcs['recorder'] == 0
+    assert ended is None, ended
     assert not faults, faults
     assert len(seqs) == expected == len(set(seqs)), (len(seqs), expected)
-    assert missed / len(gaps) < 0.001, (missed, len(gaps))
+    assert missed / max(1, len(gaps)) < 0.001, (missed, len(gaps))
     assert all(v < 0.05 for v in growth.values()), growth
