@@ -265,7 +265,7 @@ def test_adaptive_reel_out_law_is_c_v_squared():
 
 
 def test_adaptive_reel_in_brakes_first_then_holds_speed_and_trims_pitch():
-    pm = P.PhaseMachine(S.with_values({'adaptive_reel_in_airspeed_gain_rad_per_m': 0.0}))   # the tension trim alone
+    pm = P.PhaseMachine(S)
     pm.update(0.0, state(length=290.0), glider())
     assert pm.request_mode(P.MODE_ADAPTIVE)[0]
     t = 0.02
@@ -291,30 +291,30 @@ def test_adaptive_reel_in_brakes_first_then_holds_speed_and_trims_pitch():
     assert pm.adaptive.pitch_in_rad > pitches[-1]
 
 
-def _reel_in_pitch(settings, airspeed, seconds=4.0):
-    pm = P.PhaseMachine(settings)
-    pm.update(0.0, state(length=290.0), glider(airspeed=airspeed))
+def test_adaptive_spoiler_only_in_its_reel_in_after_the_brake():
+    pm = P.PhaseMachine(S)
+    overhead = glider(alt=249.0, airspeed=30.0)           # tether near the vertical: the law asks for all of it
+    pm.update(0.0, state(length=290.0), overhead)
     assert pm.request_mode(P.MODE_ADAPTIVE)[0]
     t = 0.02
-    pm.update(t, state(t=t, length=301.0, speed=-1.0), glider(t=t, airspeed=airspeed))     # relay: reel-in
-    start = pm.adaptive.pitch_in_rad
-    for _ in range(int(seconds / 0.02)):    # tension on its target: only the airspeed trims the pitch
+    d = pm.update(t, state(t=t, length=301.0, speed=3.0), overhead)      # relay: reel-in, still braking
+    assert pm.phase == PHASE_REEL_IN and d.spoiler == 0.0
+    for _ in range(50):                                   # reeling in: out at its slew rate
         t += 0.02
-        pm.update(t, state(t=t, length=250.0, speed=-4.5, tension=settings.adaptive_retrieve_tension_n),
-                  glider(t=t, airspeed=airspeed))
-    return start, pm.adaptive.pitch_in_rad, pm.adaptive.wind.wind_mps
-
-
-def test_adaptive_reel_in_pitch_rises_while_the_glider_is_faster_than_the_wind():
-    # the along-tether wind estimate reads v_a - |v| cos(beta) while reeling in at |v| = 4.5 m/s, so the
-    # sign of the trim is that of |v| cos(beta) - offset
-    start, up, wind = _reel_in_pitch(S.with_values({'adaptive_reel_in_airspeed_offset_mps': 2.0}), 30.0)
-    assert 30.0 > wind + 2.0 and up > start             # faster than wind + offset: nose up
-    start, down, wind = _reel_in_pitch(S.with_values({'adaptive_reel_in_airspeed_offset_mps': 8.0}), 30.0)
-    assert 30.0 < wind + 8.0 and down < start           # slower: nose down
-    off = S.with_values({'adaptive_reel_in_airspeed_gain_rad_per_m': 0.0})
-    start, same, _ = _reel_in_pitch(off, 32.0)
-    assert same == pytest.approx(start)                 # gain 0: the tension trim alone, here on target
+        d = pm.update(t, state(t=t, length=250.0, speed=-4.0, tension=12.0), overhead)
+    assert d.spoiler == pytest.approx(50 * 0.02 * S.adaptive_spoiler_rate_per_s)
+    assert pm.status()['spoiler'] == d.spoiler
+    out = d.spoiler
+    t += 0.02
+    d = pm.update(t, state(t=t, length=190.0, speed=-4.0), overhead)     # relay: reel-out, retracting
+    assert pm.phase == PHASE_REEL_OUT and d.spoiler < out
+    pm = P.PhaseMachine(S)                                # AUTO, the thesis's cycle: never
+    pm.update(0.0, state(length=290.0), overhead)
+    assert pm.request_mode(P.MODE_AUTO)[0]
+    for i in range(60):
+        t = 0.02 * (i + 1)
+        d = pm.update(t, state(t=t, length=301.0 if i < 2 else 250.0, speed=-4.0, tension=12.0), overhead)
+    assert pm.phase == PHASE_REEL_IN and d.spoiler == 0.0
 
 
 def test_adaptive_relay_reels_out_to_its_own_length_auto_to_cable_max():

@@ -132,6 +132,7 @@ def run(scenario_name: str, duration_s: Optional[float] = None, overrides: Seque
         plant.set_pulses(main_pulse, storage_pulse)
         if requested:          # until the controller takes over, the autopilot holds the scenario's pitch
             plant.set_pitch_setpoint(d.pitch_setpoint_rad)
+            plant.set_spoiler(d.spoiler)
 
         # the truth's own accounting (main drive, as Table 6.4: the thesis's Chapter 6 model has no drum)
         events_seen |= truth.events

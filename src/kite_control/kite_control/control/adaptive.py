@@ -1,4 +1,4 @@
-"""ADAPTIVE: set-points chosen from the estimated state, so one tuning serves 18-28 m/s.
+"""ADAPTIVE: set-points chosen from the estimated state, so one tuning serves 20-28 m/s (measured).
 
 Reel-out. The glider's pull falls with reel-out speed, T ~ T0 (1 - v/v')^2 (T0 ~ v_w^2, v' ~ v_w:
 quasi-steady, the effective wind along the tether), and T*v is largest at v = v'/3 (Loyd's
@@ -13,8 +13,7 @@ glider's pitch is trimmed by an integral loop on the measured tension so the tet
 target tension — lower pitch when the tension is higher (stronger wind), higher when it sags
 toward slack; the trimmed pitch carries over to the next cycle. Near the ground the pitch is
 raised in proportion.
-The reel-in pitch is also trimmed up while the airspeed is above the estimated wind plus an offset
-(in effect a slow nose-up drift: see trim_reel_in_pitch).
+A spoiler keeps the reel-in from carrying the glider over the winch (spoiler.py, thesis 5.3).
 Reel-out length: ADAPTIVE's relay reels out to adaptive_cable_max_m (longer than AUTO's 160 m in the
 thesis scenarios: the turns are where the cycle loses, so fewer turns per metre of reel-out).
 Wind is estimated from the autopilot's airspeed and the reel speed (WindEstimate), for the
@@ -89,16 +88,10 @@ class AdaptivePolicy:
         return self.reel_in_loop.update(cable_speed_mps - self.target_speed_mps, dt_s)
 
     def trim_reel_in_pitch(self, tension_n: float, glider: Optional[GliderInfo], dt_s: float) -> float:
-        """Integral trims of the reel-in pitch: down while the tension is above its target, up while the
-        airspeed is above the estimated wind plus an offset (a glider much faster than the wind flies
-        over the winch during the reel-in and stalls at the turn). WindEstimate assumes the glider moves
-        along the tether, so while reeling in it reads v_a - |v| cos(beta): the second trim then acts as
-        a slow nose-up drift, (|v| cos(beta) - offset) * gain (measured: docs/perf/controller.md)."""
+        """Integral trim of the reel-in pitch: down while the tension is above its target, up while below
+        (a spoiled wing that sinks faster than the drum reels in unloads the tether)."""
         s = self.s
         self.pitch_in_rad -= s.adaptive_pitch_gain_rad_per_ns * (tension_n - s.adaptive_retrieve_tension_n) * dt_s
-        if glider is not None and glider.link_ok and glider.airspeed_mps > 0.0:
-            err = glider.airspeed_mps - (self.wind.wind_mps + s.adaptive_reel_in_airspeed_offset_mps)
-            self.pitch_in_rad += s.adaptive_reel_in_airspeed_gain_rad_per_m * err * dt_s
         self.pitch_in_rad = max(s.adaptive_pitch_min_rad, min(s.pitch_deploy_rad, self.pitch_in_rad))
         p = self.pitch_in_rad
         if glider is not None and glider.relative_altitude_m < s.adaptive_min_altitude_m:

@@ -22,6 +22,7 @@ from kite_control.control.launch_profile import launch_done, launch_voltages
 from kite_control.control.relay import PHASE_NONE, PHASE_REEL_IN, PHASE_REEL_OUT, LengthRelay, pitch_schedule
 from kite_control.control.retrieve_law import RetrieveCurrentLoop
 from kite_control.control.settings import ControllerSettings
+from kite_control.control.spoiler import SpoilerLaw
 from kite_control.control.stop_ramp import stop_voltages
 from kite_control.control.supervision import Supervision
 from kite_control.estimation.base import StateEstimate
@@ -45,6 +46,7 @@ class Demand:
     main_voltage_v: float
     storage_voltage_v: float
     pitch_setpoint_rad: float
+    spoiler: float = 0.0          # spoiler set-point, 0 (retracted) - 1 (thesis 5.3)
 
 
 @dataclass(frozen=True)
@@ -94,6 +96,10 @@ class PhaseMachine:
         self.adaptive = AdaptivePolicy(s)
         if wind is not None:             # what ADAPTIVE learned survives a set-point change
             self.adaptive.wind, self.adaptive.pitch_in_rad = wind.wind, wind.pitch_in_rad
+        spoiler = getattr(self, 'spoiler', None)
+        self.spoiler = SpoilerLaw(s)
+        if spoiler is not None:          # a set-point change does not jump the spoiler
+            self.spoiler.fraction = spoiler.fraction
         self.accounting = getattr(self, 'accounting', None) or CycleAccounting()
         self.supervision = getattr(self, 'supervision', None) or Supervision(s)   # cable break, stall
         self.supervision.settings = s
@@ -305,7 +311,11 @@ class PhaseMachine:
             main_v, flag = self.limits.guard(t_s, main_v)   # the raw current's window, while it holds
             flags |= flag
         self.limit_flags = flags
-        self.demand = Demand(main_v, storage_v, pitch)
+        reeling_in = (self.mode == MODE_ADAPTIVE and self.phase == PHASE_REEL_IN and self._reeling_in
+                      and not stale)
+        spoiler = self.spoiler.update(reeling_in, glider if link else None,
+                                      state.cable_length_m if state is not None else 0.0, dt)
+        self.demand = Demand(main_v, storage_v, pitch, spoiler)
         return self.demand
 
     def on_raw_reading(self, t_s: float, main_current_a: float, applied_voltage_v: float) -> Optional[float]:
@@ -450,7 +460,7 @@ class PhaseMachine:
             'storage_current_a': s.storage_current_a, 'launch_time_s': s.launch_time_s,
             'cable_min_m': s.cable_min_m, 'cable_max_m': self._relay_max(self.mode),
             'pitch_deploy_rad': self.pitch_deploy_now_rad, 'pitch_retrieve_rad': self.pitch_retrieve_now_rad,
-            'pitch_setpoint_rad': self.demand.pitch_setpoint_rad,
+            'pitch_setpoint_rad': self.demand.pitch_setpoint_rad, 'spoiler': self.demand.spoiler,
             'main_voltage_cmd_v': self.demand.main_voltage_v, 'storage_voltage_cmd_v': self.demand.storage_voltage_v,
             'cycle_count': acc.count, 'last_cycle': last, 'cycles': acc.as_list(),
             'limit_flags': self.limit_flags, 'last_transition_reason': self.reason,

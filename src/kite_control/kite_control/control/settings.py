@@ -73,11 +73,7 @@ class ControllerSettings:
     # ADAPTIVE
     adaptive_tension_per_speed2: float = _f(9.0, 'ADAPTIVE reel-out law T = c*v^2: c, N*s^2/m^2', 0.1, 100.0)
     adaptive_min_current_a: float = _f(2.0, 'ADAPTIVE lowest main current magnitude, A', 0.0, 40.0)
-    adaptive_reel_in_speed_mps: float = _f(4.5, 'ADAPTIVE reel-in speed target, m/s', 0.1, 20.0)
-    adaptive_reel_in_airspeed_gain_rad_per_m: float = _f(0.005, 'ADAPTIVE reel-in pitch trim per m/s of airspeed above '
-                                                         'the estimated wind (+ offset) per s, rad/m', 0.0, 1.0)
-    adaptive_reel_in_airspeed_offset_mps: float = _f(4.0, 'ADAPTIVE reel-in airspeed target relative to the '
-                                                     'estimated wind, m/s', -20.0, 20.0)
+    adaptive_reel_in_speed_mps: float = _f(4.1, 'ADAPTIVE reel-in speed target, m/s', 0.1, 20.0)
     adaptive_reel_in_current_max_a: float = _f(10.0, 'ADAPTIVE highest reel-in current, A', 0.0, 40.0)
     adaptive_speed_kp_a_per_mps: float = _f(3.0, 'ADAPTIVE reel-in speed loop gain, A per m/s', 0.0, 100.0)
     adaptive_speed_ki_a_per_m: float = _f(3.0, 'ADAPTIVE reel-in speed loop integral gain, A per m', 0.0, 100.0)
@@ -85,9 +81,9 @@ class ControllerSettings:
                                           'the aero model\'s 17 deg)', -0.5, 0.6)
     adaptive_pitch_deploy_slope_rad_per_mps: float = _f(0.0, 'ADAPTIVE reel-out pitch change per m/s of wind',
                                                         -0.2, 0.2)
-    adaptive_pitch_retrieve_rad: float = _f(-3 * DEG, 'ADAPTIVE first reel-in pitch (then trimmed), rad',
+    adaptive_pitch_retrieve_rad: float = _f(2 * DEG, 'ADAPTIVE first reel-in pitch (then trimmed), rad',
                                             -0.5, 0.6)
-    adaptive_pitch_gain_rad_per_ns: float = _f(0.0005, 'ADAPTIVE reel-in pitch trim per N of tension error '
+    adaptive_pitch_gain_rad_per_ns: float = _f(0.003, 'ADAPTIVE reel-in pitch trim per N of tension error '
                                                'per s, rad/(N*s)', 0.0, 0.1)
     adaptive_retrieve_tension_n: float = _f(12.0, 'ADAPTIVE reel-in tension target of the pitch trim, N',
                                             0.0, 500.0)
@@ -106,6 +102,18 @@ class ControllerSettings:
                                         0.0, 500.0)
     adaptive_cable_max_m: float = _f(250.0, 'ADAPTIVE relay: reel-in once the cable reaches this (in place of '
                                      'cable_max_m; 0: cable_max_m), m', 0.0, 2000.0)
+    # ADAPTIVE reel-in spoiler (spoiler.py, thesis 5.3)
+    adaptive_spoiler_fraction: float = _f(0.35, 'ADAPTIVE reel-in spoiler at the reference tether angle, 0-1 '
+                                          '(0: no spoiler, e.g. a glider without one)', 0.0, 1.0)
+    adaptive_spoiler_gain_per_rad: float = _f(3.0, 'ADAPTIVE reel-in spoiler added per rad of tether angle '
+                                              'below adaptive_spoiler_angle_ref_rad, 1/rad', 0.0, 50.0)
+    adaptive_spoiler_angle_ref_rad: float = _f(0.35, 'ADAPTIVE reel-in spoiler reference tether angle from the '
+                                               'vertical, rad', 0.0, 1.5)
+    adaptive_spoiler_airspeed_min_mps: float = _f(17.0, 'ADAPTIVE: no spoiler at or below this airspeed '
+                                                  '(its lift is needed), m/s', 0.0, 60.0)
+    adaptive_spoiler_per_mps: float = _f(0.15, 'ADAPTIVE: spoiler allowed per m/s of airspeed above '
+                                         'adaptive_spoiler_airspeed_min_mps, 1/(m/s)', 0.0, 10.0)
+    adaptive_spoiler_rate_per_s: float = _f(0.2, 'ADAPTIVE spoiler slew rate, fraction per s', 0.01, 10.0)
     adaptive_wind_default_mps: float = _f(22.0, 'ADAPTIVE wind assumed until estimated, m/s', 0.0, 60.0)
     # safety (limits.py, supervision.py): appended here, owned with the safe-reactions table of docs/controller.md
     main_current_margin_a: float = _f(3.0, 'the hard limits keep the predicted main current this far below '
