@@ -139,3 +139,20 @@ def test_release_denied_and_in_progress():
 def test_release_refuses_bad_arguments():
     r = ReleaseProcedure(lambda m: None, AckBoard()).run(0, 1900, 0.1, 0)
     assert not r.success and r.attempts == 0 and 'servo 0' in r.message
+
+
+def test_spoiler_goes_out_as_do_set_actuator_on_a_change_and_once_a_second():
+    from kite_control.mavlink.spoiler import SpoilerSender, actuator_command
+    m = on_wire(actuator_command(0.4, 2, 1, 1))
+    assert m.get_type() == 'COMMAND_LONG' and m.command == mavlink.MAV_CMD_DO_SET_ACTUATOR
+    assert m.param2 == pytest.approx(0.4) and all(math.isnan(p) for p in (m.param1, m.param3, m.param4))
+    s = SpoilerSender(min_change=0.01, refresh_s=1.0)
+    assert s.due(0.0) is None                       # nothing from the controller yet
+    assert s.update(0.0) is None and s.due(0.0) == 0.0
+    s.update(0.005)
+    assert s.due(0.5) is None                       # below min_change, before the refresh
+    assert s.due(1.0) == 0.005                      # the refresh repeats the latest value
+    s.update(0.3)
+    assert s.due(1.02) == 0.3 and s.sent == 3
+    assert 'must be within 0-1' in s.update(1.2) and 'must be within 0-1' in s.update(math.nan)
+    assert s.fraction == 0.3

@@ -39,6 +39,7 @@ class FakePlant:
         self.state = FakeTruth()
         self.setpoints = []
         self.releases = 0
+        self.spoiler = 0.0
 
     def truth(self):
         return self.state
@@ -50,6 +51,11 @@ class FakePlant:
 
     def release_cable(self):
         self.releases += 1
+
+    def set_spoiler(self, fraction):
+        if not 0.0 <= fraction <= 1.0:        # as kite_sim.plant.Plant
+            raise ValueError(f'spoiler {fraction!r} is not in [0, 1]')
+        self.spoiler = fraction
 
 
 class Clock:
@@ -192,6 +198,24 @@ def test_release_is_acknowledged_and_a_wrong_servo_is_denied(rig):
     gcs.send_servo(9)
     ack = gcs.wait_for('COMMAND_ACK', 5.0, step=step)
     assert ack.result == mavlink.MAV_RESULT_ACCEPTED and plant.releases == 1 and emu.released
+
+
+def test_spoiler_from_do_set_actuator_refused_out_of_range_and_retracted_when_the_commands_stop(rig):
+    from kite_control.mavlink.spoiler import actuator_command
+    gcs, emu, plant, clock = rig
+    connect(gcs, emu, clock)
+    step = lambda: run(emu, clock, 0.01)  # noqa: E731
+    gcs.conn.mav.send(actuator_command(0.4, 1, 1, 1))
+    ack = gcs.wait_for('COMMAND_ACK', 5.0, step=step)
+    assert ack.command == mavlink.MAV_CMD_DO_SET_ACTUATOR and ack.result == mavlink.MAV_RESULT_ACCEPTED
+    assert plant.spoiler == pytest.approx(0.4)
+    gcs.conn.mav.send(actuator_command(1.5, 1, 1, 1))
+    assert gcs.wait_for('COMMAND_ACK', 5.0, step=step).result == mavlink.MAV_RESULT_DENIED
+    gcs.conn.mav.send(actuator_command(0.9, 2, 1, 1))            # another actuator: spoiler's param is NaN, kept
+    assert gcs.wait_for('COMMAND_ACK', 5.0, step=step).result == mavlink.MAV_RESULT_ACCEPTED
+    assert plant.spoiler == pytest.approx(0.4)
+    run(emu, clock, emu.settings.spoiler_timeout_s + 0.1)   # the ground station falls silent
+    assert plant.spoiler == 0.0
 
 
 def test_commands_for_another_system_are_ignored(rig):

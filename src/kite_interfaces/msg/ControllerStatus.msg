@@ -38,6 +38,7 @@ float64 cable_max_m                   # relay: switch to reel-in at this length,
 float64 pitch_deploy_rad              # pitch set-point while reeling out, rad
 float64 pitch_retrieve_rad            # pitch set-point while reeling in, rad
 float64 pitch_setpoint_rad            # pitch set-point being sent now, rad
+float64 spoiler                       # spoiler set-point being sent now, 0 retracted - 1 full (ADAPTIVE reel-in)
 
 float64 main_voltage_cmd_v            # last main drive command, V
 float64 storage_voltage_cmd_v         # last storage drive command, V

@@ -22,6 +22,7 @@ float64 yaw_rad
 float64 airspeed_mps                  # apparent wind speed at the glider, m/s
 float64 alpha_rad                     # angle of attack, rad
 float64 pitch_setpoint_rad            # pitch set-point the autopilot is holding, rad
+float64 spoiler                       # spoiler deployed, 0 retracted - 1 full (thesis 5.3)
 
 float64 motor_speed_radps             # main motor speed, rad/s, + pay-out
 float64 main_current_a                # main drive current, A, + pay-out

@@ -42,6 +42,7 @@ class AutopilotPlant(Protocol):
     """What the emulator needs of kite_sim.plant.Plant."""
     def truth(self) -> Any: ...
     def set_pitch_setpoint(self, pitch_rad: float) -> None: ...
+    def set_spoiler(self, fraction: float) -> None: ...
     def release_cable(self) -> None: ...
 
 
@@ -54,6 +55,8 @@ class EmulatorSettings:
     home_lon_deg: float = 144.68
     home_alt_m: float = 300.0          # approximate field elevation (not in the thesis)
     release_servo: int = 9             # autopilot servo output wired to the tether release
+    spoiler_actuator: int = 1          # MAV_CMD_DO_SET_ACTUATOR index (1-6) of the spoiler
+    spoiler_timeout_s: float = 3.0     # no spoiler command for this long: retract (the ground station is gone)
     glider_battery_v: float = 11.1     # the MP2028's own supply: not modelled, reported constant
 
 
@@ -103,6 +106,7 @@ class MavlinkEmulator:
         self.last_setpoint_rad: Optional[float] = None
         self.last_setpoint_s: Optional[float] = None
         self.released = False
+        self.spoiler_s: Optional[float] = None     # when the last spoiler command came (None: retracted)
         self._periods: Dict[int, float] = {}
         self._due: Dict[int, float] = {}
         self._prev_pos: Optional[Tuple[float, Tuple[float, float, float]]] = None
@@ -118,7 +122,7 @@ class MavlinkEmulator:
         """A new plant (scenario reset): forget what belonged to the old one."""
         self.plant = plant
         self.released = False
-        self.last_setpoint_rad = self.last_setpoint_s = None
+        self.last_setpoint_rad = self.last_setpoint_s = self.spoiler_s = None
         self._prev_pos = None
 
     def time_boot_ms(self, now: float) -> int:
@@ -131,6 +135,9 @@ class MavlinkEmulator:
         truth = self.plant.truth()
         self.link_lost = bool(getattr(truth, 'active_faults', 0) & FAULT_LINK_LOSS)
         self._read(now)
+        if self.spoiler_s is not None and now - self.spoiler_s > self.settings.spoiler_timeout_s:
+            self.plant.set_spoiler(0.0)
+            self.spoiler_s = None
         if self.link_lost:
             self._due.clear()  # when the link returns, everything is sent at once, then on rate
             return
@@ -170,7 +177,7 @@ class MavlinkEmulator:
                 self._on_attitude_target(msg, now)
         elif kind == 'COMMAND_LONG':
             if self._for_us(msg):
-                self._on_command(msg)
+                self._on_command(msg, now)
 
     def _for_us(self, msg) -> bool:
         ok = msg.target_system in (0, SYSTEM_ID) and msg.target_component in (0, COMPONENT_ID)
@@ -194,7 +201,7 @@ class MavlinkEmulator:
             return
         self.last_setpoint_rad, self.last_setpoint_s = pitch, now
 
-    def _on_command(self, msg) -> None:
+    def _on_command(self, msg, now: float) -> None:
         if msg.command == mavlink.MAV_CMD_DO_SET_SERVO:
             if int(round(msg.param1)) == self.settings.release_servo:
                 self.plant.release_cable()  # idempotent: a retried command is accepted again
@@ -202,12 +209,24 @@ class MavlinkEmulator:
                 result = mavlink.MAV_RESULT_ACCEPTED
             else:
                 result = mavlink.MAV_RESULT_DENIED
+        elif msg.command == mavlink.MAV_CMD_DO_SET_ACTUATOR:
+            result = self._set_spoiler(getattr(msg, f'param{self.settings.spoiler_actuator}'), now)
         elif msg.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL:
             result = self._set_interval(int(msg.param1), float(msg.param2))
         else:
             result = mavlink.MAV_RESULT_UNSUPPORTED
         self._count_sent('COMMAND_ACK')
         self.mav.command_ack_send(msg.command, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent())
+
+    def _set_spoiler(self, value: float, now: float) -> int:
+        if math.isnan(value):               # MAVLink: NaN = leave this actuator alone
+            return mavlink.MAV_RESULT_ACCEPTED
+        try:
+            self.plant.set_spoiler(value)
+        except ValueError:                  # outside 0-1 (the plant says so)
+            return mavlink.MAV_RESULT_DENIED
+        self.spoiler_s = now if value > 0.0 else None
+        return mavlink.MAV_RESULT_ACCEPTED
 
     def _set_interval(self, msg_id: int, interval_us: float) -> int:
         if msg_id not in self._periods:

@@ -555,7 +555,7 @@ class Plant:
             tension_n=tension, glider_position_m=(pn, pe, pd), glider_attitude=(x[QW], x[QX], x[QY], x[QZ]),
             roll_rad=a['roll'], pitch_rad=a['pitch'], yaw_rad=a['yaw'], airspeed_mps=a['va'],
             alpha_rad=a['alpha'],
-            pitch_setpoint_rad=self.pitch_sp if self.stall_pitch is None else self.stall_pitch,
+            pitch_setpoint_rad=self.pitch_sp if self.stall_pitch is None else self.stall_pitch, spoiler=self.spoiler,
             motor_speed_radps=self.winch.k * x[SD], main_current_a=a['im'], storage_current_a=a['i_s'],
             main_voltage_v=a['vm'], storage_voltage_v=a['vs'], battery_voltage_v=a['vb'], wind_mps=a['wind'],
             main_pulse_us=self.main_pulse, storage_pulse_us=self.storage_pulse,

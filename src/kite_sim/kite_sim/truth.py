@@ -26,6 +26,7 @@ class Truth:
     airspeed_mps: float
     alpha_rad: float
     pitch_setpoint_rad: float
+    spoiler: float                    # 0 retracted - 1 full (thesis 5.3)
     motor_speed_radps: float
     main_current_a: float
     storage_current_a: float

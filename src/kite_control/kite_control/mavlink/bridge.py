@@ -19,6 +19,7 @@ from kite_control.mavlink.framing import FrameParser
 from kite_control.mavlink.link import Connection, LinkMonitor
 from kite_control.mavlink.release import ReleaseProcedure, ReleaseResult
 from kite_control.mavlink.setpoint import SetpointStreamer, attitude_target
+from kite_control.mavlink.spoiler import SpoilerSender, actuator_command
 from kite_control.mavlink.winch_status import WinchSnapshot, WinchStatusSender, winch_status_message
 
 
@@ -34,6 +35,7 @@ class BridgeSettings:
     heartbeat_rate_hz: float = 1.0
     setpoint_rate_hz: float = 10.0
     setpoint_stale_s: float = 1.0
+    spoiler_actuator: int = 1          # DO_SET_ACTUATOR index (1-6) of the glider's spoiler
     winch_status_rate_hz: float = 2.0
     max_publish_rate_hz: float = 100.0
     flood_threshold_per_s: float = 2000.0
@@ -54,6 +56,7 @@ class Bridge:
         self.dispatcher = Dispatcher(max_rate_hz=s.max_publish_rate_hz)
         self.flood = FloodMeter(self.ctx.counters, s.flood_threshold_per_s)
         self.setpoint = SetpointStreamer(s.setpoint_rate_hz, s.setpoint_stale_s)
+        self.spoiler = SpoilerSender()
         self.winch = WinchStatusSender(s.winch_status_rate_hz)
         self.releaser = ReleaseProcedure(self.conn.send, self.ctx.acks, s.target_system, s.target_component)
         self._hb_period_s = 1.0 / s.heartbeat_rate_hz
@@ -69,9 +72,11 @@ class Bridge:
         self.last_error = ''
 
     # --- inputs from the ROS side (any thread)
-    def set_pitch(self, pitch_rad: float) -> Optional[str]:
+    def set_pitch(self, pitch_rad: float, spoiler: Optional[float] = None) -> Optional[str]:
         with self._lock:
             refusal = self.setpoint.update(pitch_rad, self.clock())
+            if refusal is None and spoiler is not None:
+                refusal = self.spoiler.update(spoiler)
         if refusal is None and self._wake_fds:
             try:
                 os.write(self._wake_w, b'!')
@@ -122,6 +127,8 @@ class Bridge:
                                                              0, 0, mavlink.MAV_STATE_ACTIVE, 3))
         with self._lock:
             pitch = self.setpoint.due(now)
+            # the spoiler goes with a live pitch stream only: a silent controller's last value is not held
+            spoiler = self.spoiler.due(now) if self.setpoint.active(now) else None
             winch = self.winch.due(now)
         boot_ms = int((now - self._start_s) * 1000)
         if pitch is not None:
@@ -130,6 +137,9 @@ class Bridge:
                 self.ctx.glider.pitch_setpoint_rad = pitch
             self.conn.send(attitude_target(pitch, yaw if yaw == yaw else 0.0, boot_ms,
                                            self.settings.target_system, self.settings.target_component))
+        if spoiler is not None:
+            self.conn.send(actuator_command(spoiler, self.settings.spoiler_actuator, self.settings.target_system,
+                                            self.settings.target_component))
         if winch is not None:
             self.conn.send(winch_status_message(winch, int((now - self._start_s) * 1e6)))
 

@@ -40,6 +40,8 @@ PARAMS = [
               5.0, 50.0, read_only=True),
     ParamSpec('setpoint_stale_s', 1.0, 'stop the stream when no /glider/pitch_setpoint for this long, s',
               0.2, 5.0, read_only=True),
+    ParamSpec('spoiler_actuator', 1, 'MAV_CMD_DO_SET_ACTUATOR index (1-6) the glider\'s spoiler is on', 1, 6,
+              read_only=True),
     ParamSpec('winch_status_rate_hz', 2.0, 'WINCH_STATUS rate to the ground station, Hz', 0.2, 10.0,
               read_only=True),
     ParamSpec('release_servo', 9, 'autopilot servo output wired to the cable release', 1, 255),
@@ -68,7 +70,8 @@ class BridgeNode(Node):
             fcu_url=p['fcu_url'], fcu_baud=p['fcu_baud'], system_id=p['system_id'], component_id=p['component_id'],
             target_system=p['target_system'], target_component=p['target_component'],
             heartbeat_timeout_s=p['heartbeat_timeout_s'], setpoint_rate_hz=p['setpoint_rate_hz'],
-            setpoint_stale_s=p['setpoint_stale_s'], winch_status_rate_hz=p['winch_status_rate_hz'],
+            setpoint_stale_s=p['setpoint_stale_s'], spoiler_actuator=p['spoiler_actuator'],
+            winch_status_rate_hz=p['winch_status_rate_hz'],
             max_publish_rate_hz=p['max_publish_rate_hz'], reconnect_interval_s=p['reconnect_interval_s'])
         self.bridge = Bridge(settings, self._publish, self._report_error)
         if self.bridge.conn.config_error:  # the node stays up, without a link, and says why
@@ -146,7 +149,7 @@ class BridgeNode(Node):
 
     # --- from the executor
     def _on_pitch(self, msg: PitchSetpoint) -> None:
-        refusal = self.bridge.set_pitch(msg.pitch_rad)
+        refusal = self.bridge.set_pitch(msg.pitch_rad, msg.spoiler)
         if refusal:
             self.get_logger().warning(refusal, throttle_duration_sec=2.0)
 

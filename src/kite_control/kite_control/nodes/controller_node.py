@@ -245,7 +245,7 @@ class ControllerNode(Node):
         msg.cycles = [_cycle(c) for c in st['cycles']]
         msg.last_cycle = _cycle(st['last_cycle']) if st['last_cycle'] else CycleStats()
         self.status_pub.publish(msg)
-        pitch = PitchSetpoint(pitch_rad=float(st['pitch_setpoint_rad']))
+        pitch = PitchSetpoint(pitch_rad=float(st['pitch_setpoint_rad']), spoiler=float(st['spoiler']))
         pitch.header.stamp = msg.header.stamp
         self.pitch_pub.publish(pitch)
 

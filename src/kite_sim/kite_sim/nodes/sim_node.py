@@ -55,6 +55,7 @@ SPECS = [
     ParamSpec('telemetry_rate_hz', 5.0, 'ATTITUDE, VFR_HUD, GLOBAL_POSITION_INT, SYS_STATUS rate (MP2028: 5 Hz)',
               0.1, 100.0),
     ParamSpec('release_servo', 9, 'autopilot servo number wired to the tether release', 1, 255),
+    ParamSpec('spoiler_actuator', 1, 'MAV_CMD_DO_SET_ACTUATOR index of the spoiler', 1, 6),
     ParamSpec('home_lat_deg', -37.47, 'latitude of the winch: the scenario site.lat_deg unless `set` gives one '
               '(default Riddell Airfield, thesis 10.4, approximate); a change takes effect on /sim/reset', -90.0, 90.0),
     ParamSpec('home_lon_deg', 144.68, 'longitude of the winch (scenario site.lon_deg)', -180.0, 180.0),
@@ -159,7 +160,7 @@ class SimNode(Node):
     def _emulator_settings(self) -> EmulatorSettings:
         return EmulatorSettings(telemetry_rate_hz=self.p['telemetry_rate_hz'], home_lat_deg=self.p['home_lat_deg'],
                                 home_lon_deg=self.p['home_lon_deg'], home_alt_m=self.p['home_alt_m'],
-                                release_servo=self.p['release_servo'])
+                                release_servo=self.p['release_servo'], spoiler_actuator=self.p['spoiler_actuator'])
 
     def _restart_plant(self) -> str:
         """(Re)load the scenario; on failure keep what runs now and say why."""
@@ -203,6 +204,8 @@ class SimNode(Node):
             self.emulator.set_telemetry_rate(changed['telemetry_rate_hz'])
         if 'release_servo' in changed:
             self.emulator.settings.release_servo = changed['release_servo']
+        if 'spoiler_actuator' in changed:
+            self.emulator.settings.spoiler_actuator = changed['spoiler_actuator']
 
     # ---- the real-time step ------------------------------------------------------------------
     def _on_step(self, info: TimerInfo) -> None:
