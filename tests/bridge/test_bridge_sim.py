@@ -113,8 +113,9 @@ def test_a_setpoint_moves_the_sim_glider_pitch(rig):
         assert moved is not None, (start.pitch_rad, w.last('/sim/truth').pitch_rad, target)
         st = w.wait_for_message('/glider/state', 5, lambda s: abs(s.pitch_setpoint_rad - target) < 1e-9)
         assert st is not None
-        # the spoiler rides along (DO_SET_ACTUATOR), and the autopilot retracts it once the commands stop
-        assert w.wait_for_message('/sim/truth', 10, lambda m: abs(m.spoiler - 0.3) < 1e-6) is not None   # float32 on the wire
+        # the spoiler rides along (DO_SET_ACTUATOR, float32 on the wire), and the autopilot retracts it
+        # once the commands stop
+        assert w.wait_for_message('/sim/truth', 10, lambda m: abs(m.spoiler - 0.3) < 1e-6) is not None
         stop.set()
         assert w.wait_for_message('/sim/truth', 15, lambda m: m.spoiler == 0.0) is not None
     finally:
