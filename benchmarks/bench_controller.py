@@ -115,12 +115,20 @@ def latency(rate_hz: float, seconds: float = 20.0) -> dict:
 
     from helpers.procs import start_node
     from helpers.ros import Watcher
-    procs = [start_node('kite_sim', 'sim', '-p', 'scenario:=thesis-6.2', '-p', 'start_airborne:=true',
+    # the 5-cycle full-graph test's winch (tests/controller/test_full_graph.py): thesis-6.4c at gear 2, no storage
+    # drum, a 95-115 m relay at the thesis's default set-points; without the bridge (require_autopilot false).
+    # With the node defaults (gear 3.43, storage 4 A) the thesis scenarios trip the driver within seconds
+    # (storage overspeed: they have no drum) and the figures would be FAULT's.
+    gear = '2.0'
+    procs = [start_node('kite_sim', 'sim', '-p', 'scenario:=thesis-6.4c', '-p', 'start_airborne:=true',
                         '-p', 'mavlink_url:=udpout:127.0.0.1:14998'),
-             start_node('kite_winch_driver', 'winch_driver'),
-             start_node('kite_control', 'estimator', '-p', 'estimator:=lag'),
+             start_node('kite_winch_driver', 'winch_driver', '-p', 'backend:=sim'),
+             start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', f'gear_ratio:={gear}'),
              start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', 'require_autopilot:=false',
-                        '-p', f'control_rate_hz:={rate_hz}')]
+                        '-p', f'control_rate_hz:={rate_hz}', '-p', f'gear_ratio:={gear}', '-p', 'cable_min_m:=95.0',
+                        '-p', 'cable_max_m:=115.0', '-p', 'deploy_current_a:=20.0', '-p', 'retrieve_current_a:=5.0',
+                        '-p', 'pitch_deploy_rad:=0.349', '-p', 'pitch_retrieve_rad:=0.01745',
+                        '-p', 'storage_current_a:=0.0')]
     w = Watcher('bench_controller')
     try:
         w.subscribe(DiagnosticArray, '/diagnostics')
