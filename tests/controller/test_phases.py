@@ -317,6 +317,32 @@ def test_adaptive_spoiler_only_in_its_reel_in_after_the_brake():
     assert pm.phase == PHASE_REEL_IN and d.spoiler == 0.0
 
 
+def test_adaptive_spoiler_retracts_when_the_estimate_goes_stale():
+    pm = P.PhaseMachine(S)
+    overhead = glider(alt=249.0, airspeed=30.0)
+    pm.update(0.0, state(length=290.0), overhead)
+    assert pm.request_mode(P.MODE_ADAPTIVE)[0]
+    t = 0.02
+    pm.update(t, state(t=t, length=301.0, speed=3.0), overhead)
+    for _ in range(100):
+        t += 0.02
+        d = pm.update(t, state(t=t, length=250.0, speed=-4.0, tension=12.0), overhead)
+    assert d.spoiler > 0.3
+    last = state(t=t, length=250.0, speed=-4.0, tension=12.0)
+    while pm.mode != P.MODE_FAULT:                        # no new estimate: FAULT after estimate_timeout_s
+        t += 0.02
+        d = pm.update(t, last, glider(t=t, alt=249.0, airspeed=30.0))
+        assert t - last.t_s < S.estimate_timeout_s + 0.1
+    out = d.spoiler
+    t += 0.02
+    d = pm.update(t, last, glider(t=t, alt=249.0, airspeed=30.0))
+    assert d.spoiler == pytest.approx(out - 0.02 * S.adaptive_spoiler_rate_per_s)   # retracting at its rate
+    for _ in range(200):
+        t += 0.02
+        d = pm.update(t, last, glider(t=t, alt=249.0, airspeed=30.0))
+    assert d.spoiler == 0.0
+
+
 def test_adaptive_relay_reels_out_to_its_own_length_auto_to_cable_max():
     s = S.with_values({'adaptive_cable_max_m': 260.0})
     for mode, phase, reported in ((P.MODE_ADAPTIVE, PHASE_REEL_IN, 260.0), (P.MODE_AUTO, PHASE_REEL_OUT, 300.0)):
