@@ -41,8 +41,8 @@ def test_auto_generates_over_five_cycles_at_22_mps():
                    '-p', 'pitch_deploy_rad:=0.349', '-p', 'pitch_retrieve_rad:=0.01745', '-p', 'storage_current_a:=0.0',
                    '-p', 'estimate_timeout_s:=1.5'),   # a loaded test machine
     ]
-    seen = {'faults': 0, 'fault_times': [], 'max_true_current_a': 0.0, 'first_drive_t': None,
-            'fault_modes': [], 'trip_trace': None, 'phase': 0}
+    seen = {'faults': 0, 'fault_times': [], 'attached': False, 'startup_flags': 0, 'max_true_current_a': 0.0,
+            'first_drive_t': None, 'fault_modes': [], 'trip_trace': None, 'phase': 0}
     # the last 2 s of truth and raw readings, frozen at the first driver fault: what led to the trip
     truth_ring, raw_ring = deque(maxlen=200), deque(maxlen=250)
     lock = threading.Lock()
@@ -53,6 +53,13 @@ def test_auto_generates_over_five_cycles_at_22_mps():
         with lock:
             raw_ring.append((round(time.monotonic() - t0, 3), round(msg.main_current_a, 2),
                              round(msg.main_applied_voltage_v, 2)))
+            if not seen['attached']:
+                # before the sim's first analog the driver rightly reports DEVICE_DETACHED (the sim process starts
+                # beside it); the run's faults count from the first reading with the device there
+                if msg.fault_flags & WinchSensors.FAULT_DEVICE_DETACHED:
+                    seen['startup_flags'] |= msg.fault_flags
+                    return
+                seen['attached'] = True
             new = msg.fault_flags & ~seen['faults']
             if new:
                 seen['fault_times'].append((round(time.monotonic() - t0, 2), int(msg.fault_flags)))
@@ -100,6 +107,7 @@ def test_auto_generates_over_five_cycles_at_22_mps():
             'final_mode': st.mode_name if st else None,
             'last_reason': st.last_transition_reason if st else None,
             'driver_fault_flags_seen': seen['faults'], 'driver_fault_onsets': seen['fault_times'],
+            'driver_startup_flags': seen['startup_flags'],
             'controller_fault': seen['fault_modes'], 'max_true_main_current_a': round(seen['max_true_current_a'], 1),
             'first_drive_pulse_sim_t_s': seen['first_drive_t'], 'load_average_end': os.getloadavg()[0],
             'trip_trace': seen['trip_trace'],
@@ -113,6 +121,7 @@ def test_auto_generates_over_five_cycles_at_22_mps():
         assert len(cycles) >= 5, figures
         assert energy > 0.0, figures
         # the driver never tripped on anything but its self-clearing watchdog latch / not-armed hold
+        assert seen['attached'], figures
         assert seen['faults'] & ~DRIVER_SELF_CLEARING == 0, figures
     finally:
         w.close()
