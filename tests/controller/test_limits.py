@@ -219,3 +219,16 @@ def test_guard_acts_before_the_set_point_when_the_back_emf_runs_towards_it():
     for k in range(6):
         lim2.observe_raw(0.008 * k, -20.0, -10.0)
     assert lim2.guard(0.04, -10.0) == (-10.0, 0)
+
+
+def test_guard_sees_a_voltage_step_towards_the_limit_at_the_reading_that_reports_it():
+    # a re-arm: the command steps by more than GUARD_STEP_V; that reading's current still belongs to the voltage
+    # before the step, so the back emf comes from that one, and the current the new voltage would drive is judged
+    lim = L.Limits(S)
+    lim.observe_raw(0.0, -5.0, -3.0)
+    emf = -3.0 + R * 5.0                                      # eq 3.25
+    lim.observe_raw(0.008, -5.0, -9.0)                        # 6 V step: at this emf it would drive ~-39 A
+    assert abs((-9.0 - emf) / R) > PEAK
+    v, flag = lim.guard(0.008, -9.0)
+    assert flag == L.LIMIT_CURRENT_PEAK
+    assert (v - emf) / R == pytest.approx(-PEAK)              # clamped to the set-point around the true emf

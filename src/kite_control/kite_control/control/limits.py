@@ -36,7 +36,7 @@ LIMIT_DRIVER_FAULT = 256
 LIMIT_CABLE_BREAK = 512
 LIMIT_STALL = 1024
 GUARD_RATE_WINDOW_S = 0.05   # the raw back emf's rate: over this long (+-0.1 V noise: +-4 V/s)
-GUARD_STEP_V = 1.0           # an applied voltage step larger than this: that reading is skipped
+GUARD_STEP_V = 1.0           # an applied voltage step larger than this: the reading's emf uses the voltage before it
 
 
 @dataclass
@@ -77,9 +77,11 @@ class Limits:
     def observe_raw(self, t_s: float, main_current_a: float, applied_voltage_v: float) -> None:
         s = self.settings
         last_v, self._last_applied_v = self._last_applied_v, applied_voltage_v
-        if last_v is not None and abs(applied_voltage_v - last_v) > GUARD_STEP_V:
-            return      # the driver reports a new voltage before the motor has it: no emf from this reading
-        emf = applied_voltage_v - s.motor_resistance_ohm * main_current_a   # eq 3.25
+        # the driver reports a new voltage before the motor has it: after a step this reading's current still
+        # belongs to the voltage before it (skipping the reading instead left the guard blind through a ramp
+        # of steps, e.g. at a re-arm)
+        stepped = last_v is not None and abs(applied_voltage_v - last_v) > GUARD_STEP_V
+        emf = (last_v if stepped else applied_voltage_v) - s.motor_resistance_ohm * main_current_a   # eq 3.25
         self._emfs.append((t_s, emf))
         while t_s - self._emfs[0][0] > GUARD_RATE_WINDOW_S:
             self._emfs.popleft()
