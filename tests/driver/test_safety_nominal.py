@@ -48,6 +48,7 @@ def run_through_safety(name, duration_s):
             if not ok and 'on the ground' in reason:
                 ok, reason = pm.request_mode(P.MODE_LAUNCH, P.Context(t, state, glider, 0), after_launch=mode)
             requested = ok
+        pm.on_raw_reading(t, r.main_current_a, out.main_applied_v)   # the fast current guard, as the node calls it
         d = pm.update(t, state, glider, safety.faults & ~256)
         seq += 1
         safety.on_command(t, d.main_voltage_v, d.storage_voltage_v, True, seq)

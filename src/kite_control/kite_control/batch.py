@@ -81,7 +81,7 @@ def run(scenario_name: str, duration_s: Optional[float] = None, overrides: Seque
 
     rec = {k: [] for k in ('t', 'speed', 'est_speed', 'tension', 'est_tension', 'length', 'mode', 'phase',
                            'main_v', 'main_i', 'pitch', 'alpha', 'height', 'events', 'airspeed', 'theta',
-                           'pitch_sp')}
+                           'pitch_sp', 'elevator')}
     min_tension, cable_min, cable_max = math.inf, math.inf, -math.inf
     events_seen = 0
     slack_s = 0.0
@@ -159,7 +159,7 @@ def run(scenario_name: str, duration_s: Optional[float] = None, overrides: Seque
                          ('pitch', truth.pitch_rad), ('alpha', truth.alpha_rad),
                          ('height', truth.height_m), ('events', truth.events),
                          ('airspeed', truth.airspeed_mps), ('theta', truth.theta_rad),
-                         ('pitch_sp', d.pitch_setpoint_rad)):
+                         ('pitch_sp', d.pitch_setpoint_rad), ('elevator', truth.surfaces_rad[0])):
                 rec[k].append(v)
     wall = time.perf_counter() - wall0
 

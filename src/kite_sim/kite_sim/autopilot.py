@@ -2,30 +2,48 @@
 PI on the ailerons holding the roll at zero, P on the rudder holding the heading into the wind.
 
 Continuous-time laws: the two integrators are states of the plant's ODE, so the result does not depend
-on the integration step. Gains were tuned by hand (as the thesis did) for the Aerosonde at 15-35 m/s:
-pitch stiffness and damping from Cm_delta_e, roll from Cl_delta_a, heading from Cn_delta_r.
+on the integration step. The thesis gives no gains (4.3); ours and how they were chosen are in
+docs/sim.md ("Autopilot"). Anti-windup is by clamping: an integrator stops only while its surface is
+saturated and the error would drive it further, so the integral can hold any trim the surface has.
 Deflection signs follow AeroSim: + elevator pitches the nose down, + aileron rolls left, + rudder yaws left.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from typing import Mapping
 
 
 @dataclass(frozen=True)
 class AutopilotGains:
-    pitch_kp: float = 3.0        # rad elevator per rad pitch error
-    pitch_ki: float = 2.0        # per s
-    pitch_kd: float = 0.45       # rad per rad/s of pitch rate
-    roll_kp: float = 1.0
-    roll_ki: float = 0.3
-    heading_kp: float = 1.0
+    pitch_kp: float = 6.0          # rad elevator per rad pitch error
+    pitch_ki: float = 8.0          # rad elevator per rad s of pitch error
+    pitch_kd: float = 0.6          # rad elevator per rad/s of pitch rate
+    roll_kp: float = 1.0           # rad aileron per rad roll
+    roll_ki: float = 0.3           # rad aileron per rad s of roll
+    heading_kp: float = 1.0        # rad rudder per rad heading error
     surface_limit_rad: float = 0.6
-    integrator_limit: float = 0.3  # rad of deflection the integral terms may hold (anti-windup)
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, float]) -> 'AutopilotGains':
+        """The scenario's glider.autopilot section (keys as the fields; missing keys keep the default)."""
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: float(v) for k, v in values.items() if k in names})
 
 
 def wrap_pi(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _clamped(u: float, lim: float) -> float:
+    return lim if u > lim else (-lim if u < -lim else u)
+
+
+def _integrate(u: float, lim: float, du_per_integral: float, err: float) -> float:
+    """Clamping anti-windup: d(integral)/dt = err unless u is saturated and integrating pushes it further."""
+    if (u >= lim and du_per_integral * err > 0.0) or (u <= -lim and du_per_integral * err < 0.0):
+        return 0.0
+    return err
 
 
 def surfaces(g: AutopilotGains, pitch_sp: float, pitch: float, roll: float, yaw: float, yaw_sp: float,
@@ -36,12 +54,6 @@ def surfaces(g: AutopilotGains, pitch_sp: float, pitch: float, roll: float, yaw:
     elev = -(g.pitch_kp * e_pitch + g.pitch_ki * pitch_int - g.pitch_kd * q)
     ail = g.roll_kp * roll + g.roll_ki * roll_int
     rud = g.heading_kp * wrap_pi(yaw - yaw_sp)
-    # anti-windup: integrate only while the integral term is inside its limit or the error unwinds it
-    ilim_p = g.integrator_limit / g.pitch_ki
-    dpi = e_pitch if (-ilim_p < pitch_int < ilim_p or pitch_int * e_pitch < 0) else 0.0
-    ilim_r = g.integrator_limit / g.roll_ki
-    dri = roll if (-ilim_r < roll_int < ilim_r or roll_int * roll < 0) else 0.0
-    elev = lim if elev > lim else (-lim if elev < -lim else elev)
-    ail = lim if ail > lim else (-lim if ail < -lim else ail)
-    rud = lim if rud > lim else (-lim if rud < -lim else rud)
-    return elev, ail, rud, dpi, dri
+    dpi = _integrate(elev, lim, -g.pitch_ki, e_pitch)
+    dri = _integrate(ail, lim, g.roll_ki, roll)
+    return _clamped(elev, lim), _clamped(ail, lim), _clamped(rud, lim), dpi, dri

@@ -15,7 +15,7 @@ from typing import List, Optional
 
 from kite_sim import events as ev
 from kite_sim.aerodynamics import RHO_KG_M3, aero_body
-from kite_sim.autopilot import AutopilotGains, surfaces
+from kite_sim.autopilot import surfaces
 from kite_sim.battery import terminal_voltage_for_power
 from kite_sim.dc_motor import FULL
 from kite_sim.glider import euler_from_quaternion, inertia_terms, normalized, quaternion_from_euler
@@ -53,7 +53,7 @@ class Plant:
         sab = sc.sabertooth_params()
         self.main_ch, self.storage_ch = Channel(sab), Channel(sab)
         self.wind = Wind(sc.wind_params())
-        self.gains = AutopilotGains()
+        self.gains = sc.autopilot_gains()
         self.encoder = Encoder()
         self.analog_sensors = AnalogSensors(sc.analog_params())
         self.aero_on = aero

@@ -8,7 +8,7 @@ from __future__ import annotations
 import copy
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Callable, Dict, Iterable, List, Optional
 
@@ -16,6 +16,7 @@ import yaml
 
 from kite_common.yamlfile import ConfigError, YamlDoc, load_yaml
 from kite_sim import aerodynamics
+from kite_sim.autopilot import AutopilotGains
 from kite_sim.battery import BatteryParams
 from kite_sim.dc_motor import MOTOR_MODELS
 from kite_sim.sabertooth import SabertoothParams
@@ -99,6 +100,8 @@ SCHEMA: Dict[str, Dict[str, tuple]] = {
                'spoiler': (0.0, _num(0.0, 1.0)), 'ground_length_m': (30.0, _num(2.0, 2000.0)),
                'airborne_length_m': (100.0, _num(5.0, 2000.0)), 'airborne_theta_deg': (40.0, _num(0.0, 85.0)),
                'pitch_setpoint_deg': (5.0, _num(-30.0, 45.0)), 'ground_pitch_max_deg': (15.0, _num(0.0, 30.0))},
+    'glider.autopilot': {f.name: (f.default, _num(0.05, 1.0) if f.name == 'surface_limit_rad' else _num(0.0, 50.0))
+                         for f in fields(AutopilotGains)},
     'tether': {'cable_kg_per_m': (0.003, _num(0.0, 0.1)), 'diameter_m': (0.002, _num(0.0, 0.05)),
                'drag_coefficient': (1.0, _num(0.0, 3.0))},
     'sensors': {'current_noise_a': (0.25, _num(0.0, 10.0)), 'voltage_noise_v': (0.05, _num(0.0, 5.0)),
@@ -202,6 +205,9 @@ class Scenario:
             base = replace(base, mass_kg=float(g['mass_kg']), label=base.label + f', mass {g["mass_kg"]} kg')
         return base
 
+    def autopilot_gains(self) -> AutopilotGains:
+        return AutopilotGains.from_mapping(self.raw['glider']['autopilot'])
+
     def analog_params(self) -> AnalogParams:
         s = self.raw['sensors']
         return AnalogParams(current_noise_a=float(s['current_noise_a']), voltage_noise_v=float(s['voltage_noise_v']),
@@ -209,10 +215,24 @@ class Scenario:
                             seed=int(s['seed']))
 
 
+def _section(root: Dict[str, Any], section: str) -> Dict[str, Any]:
+    """The (nested) mapping of a SCHEMA section: '' is the top level, 'glider.autopilot' glider's autopilot."""
+    node = root
+    for part in section.split('.') if section else ():
+        node = node.setdefault(part, {})
+    return node
+
+
+def _subsections(section: str) -> List[str]:
+    """The direct sub-sections' own names ('autopilot' for 'glider')."""
+    prefix = section + '.' if section else ''
+    return [s[len(prefix):] for s in SCHEMA if s.startswith(prefix) and s and '.' not in s[len(prefix):]]
+
+
 def _defaults() -> Dict[str, Any]:
     out: Dict[str, Any] = {}
     for section, keys in SCHEMA.items():
-        target = out if section == '' else out.setdefault(section, {})
+        target = _section(out, section)
         for k, (default, _) in keys.items():
             target[k] = copy.deepcopy(default)
     out['controller'] = {}
@@ -220,8 +240,24 @@ def _defaults() -> Dict[str, Any]:
     return out
 
 
+def _validate_section(doc: YamlDoc, section: str, data: Dict[str, Any], merged: Dict[str, Any]) -> None:
+    keys, subs = SCHEMA[section], _subsections(section)
+    prefix = section + '.'
+    doc.check_keys(data, set(keys) | set(subs), prefix=prefix)
+    for k, v in data.items():
+        if k in subs:
+            if not isinstance(v, dict):
+                raise doc.error(prefix + k, f'expected a mapping of {", ".join(SCHEMA[prefix + k])}, got {v!r}')
+            _validate_section(doc, prefix + k, v, merged)
+            continue
+        err = keys[k][1](v)
+        if err:
+            raise doc.error(prefix + k, err)
+        _section(merged, section)[k] = v
+
+
 def _validate_into(doc: YamlDoc, data: Dict[str, Any], merged: Dict[str, Any]) -> None:
-    allowed_top = set(SCHEMA['']) | {s for s in SCHEMA if s} | set(OPAQUE)
+    allowed_top = set(SCHEMA['']) | set(_subsections('')) | set(OPAQUE)
     doc.check_keys(data, allowed_top)
     for key, value in data.items():
         if key in OPAQUE:
@@ -234,12 +270,7 @@ def _validate_into(doc: YamlDoc, data: Dict[str, Any], merged: Dict[str, Any]) -
         else:
             if not isinstance(value, dict):
                 raise doc.error(key, f'expected a mapping of {", ".join(SCHEMA[key])}, got {value!r}')
-            doc.check_keys(value, SCHEMA[key], prefix=key + '.')
-            for k, v in value.items():
-                err = SCHEMA[key][k][1](v)
-                if err:
-                    raise doc.error(f'{key}.{k}', err)
-                merged[key][k] = v
+            _validate_section(doc, key, value, merged)
 
 
 def _apply_override(path: str, merged: Dict[str, Any], text: str) -> None:
@@ -260,15 +291,15 @@ def _apply_override(path: str, merged: Dict[str, Any], text: str) -> None:
             node = node[p]
         node[parts[-1]] = value
         return
-    section, name = ('', parts[0]) if len(parts) == 1 else (parts[0], '.'.join(parts[1:]))
+    section, name = '.'.join(parts[:-1]), parts[-1]
     spec = SCHEMA.get(section, {}).get(name)
     if spec is None:
-        known = [k for k in SCHEMA[''] if not section] + [f'{s}.{k}' for s in SCHEMA if s for k in SCHEMA[s]]
+        known = [k for k in SCHEMA['']] + [f'{s}.{k}' for s in SCHEMA if s for k in SCHEMA[s]]
         raise ConfigError(path, f'override {text!r}: unknown key; known: {", ".join(known)}', key=key)
     err = spec[1](value)
     if err:
         raise ConfigError(path, f'override {text!r}: {err}', key=key)
-    (merged if not section else merged[section])[name] = value
+    _section(merged, section)[name] = value
 
 
 def load_scenario(name_or_path: str, overrides: Iterable[str] = ()) -> Scenario:
