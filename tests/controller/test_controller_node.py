@@ -3,6 +3,8 @@ import time
 
 import pytest
 
+from kite_control.control.settings import ControllerSettings
+
 from helpers.procs import start_node
 from helpers.ros import Watcher
 
@@ -56,11 +58,14 @@ def test_set_mode_refused_then_accepted_and_status_published(graph):
             r = call_mode(w, CS.MODE_DEPLOY)
         assert r.accepted and r.mode == CS.MODE_DEPLOY, r.reason
         st = w.wait_for_message('/controller/status', 10.0, where=lambda m: m.mode == CS.MODE_DEPLOY)
-        assert st is not None and st.mode_name == 'DEPLOY' and st.deploy_current_a == 20.0
+        assert st is not None and st.mode_name == 'DEPLOY'
+        i_set = ControllerSettings().deploy_current_a
+        assert st.deploy_current_a == i_set
         cmd = w.wait_for_message('/winch/command', 10.0, where=lambda m: m.arm)
         assert cmd is not None
-        # Figure 10.8 at omega = 326.6 rad/s, I_set = -20 A: 0.0491*326.6 - 20*0.177
-        cmd = w.wait_for_message('/winch/command', 10.0, where=lambda m: abs(m.main_voltage_v - 12.496) < 0.05)
+        # Figure 10.8 at omega = 326.6 rad/s, I_set = -i_set: 0.0491*326.6 - i_set*0.177
+        v_law = 0.0491 * 326.6 - i_set * 0.177
+        cmd = w.wait_for_message('/winch/command', 10.0, where=lambda m: abs(m.main_voltage_v - v_law) < 0.05)
         assert cmd is not None, w.last('/winch/command')
         r = call_mode(w, CS.MODE_LAUNCH)
         assert not r.accepted and 'only from STOP' in r.reason

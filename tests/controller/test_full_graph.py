@@ -26,8 +26,12 @@ def test_auto_generates_over_five_cycles_at_22_mps():
     from kite_interfaces.msg import ControllerStatus, SimTruth, WinchSensors
     port = free_udp_port()
     procs = [
+        # the held airborne start is at rest in the ground frame: started at 100 m the glider reached the first
+        # turn (115 m) at 4.2 m/s, faster than any later reel-out, and the slack taken up after that turn snapped
+        # 36-50 A (measured: benchmarks/bench_phase_turns.py, docs/perf/controller.md); from 80 m the flight has
+        # settled by then, and every later turn stays under 26 A over 600 s
         start_node('kite_sim', 'sim', '-p', 'scenario:=thesis-6.4c', '-p', 'start_airborne:=true',
-                   '-p', f'mavlink_url:=udpout:127.0.0.1:{port}'),
+                   '-p', "set:=['glider.airborne_length_m=80']", '-p', f'mavlink_url:=udpout:127.0.0.1:{port}'),
         start_node('kite_winch_driver', 'winch_driver', '-p', 'backend:=sim'),
         start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', f'gear_ratio:={GEAR}'),
         start_node('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{port}'),

@@ -100,10 +100,11 @@ def test_deploy_uses_figure_10_8_and_stop_ramps_from_last_voltage():
     assert pm.request_mode(P.MODE_DEPLOY)[0]
     k = S.winch_ratio_per_m
     d = pm.update(0.02, state(t=0.02, speed=400.0 / k), glider(t=0.02))
-    assert d.main_voltage_v == pytest.approx(0.0491 * 400 - 20 * 0.177)
+    i_set = S.deploy_current_a
+    assert d.main_voltage_v == pytest.approx(0.0491 * 400 - i_set * 0.177)
     assert d.pitch_setpoint_rad == pytest.approx(math.radians(20))
     assert pm.request_mode(P.MODE_STOP)[0]
-    v_half = (0.0491 * 400 - 20 * 0.177) / 2
+    v_half = (0.0491 * 400 - i_set * 0.177) / 2
     # the winch slowed to where that voltage drives no current (else the peak limit would clip it)
     d = pm.update(0.02 + 0.75, state(t=0.77, speed=v_half / 0.0491 / k), glider(t=0.77))
     assert d.main_voltage_v == pytest.approx(v_half)

@@ -87,7 +87,8 @@ def test_battery_sag_below_undervoltage_trips_neutral(graph):
     g.wait_cycling()
     wall = time.time()
     t0 = time.monotonic()
-    assert g.fault(SimFault.Request.FAULT_BATTERY_SAG, value=8.0).success      # 24 V -> ~16 V < 18 V
+    # 25.4 V -> 15.4 V open-circuit: below the 18 V limit even while a reel-out charges it (+~2 V at 15 A)
+    assert g.fault(SimFault.Request.FAULT_BATTERY_SAG, value=10.0).success
     t_neutral = g.wait_neutral(t0, 20.0)
     assert t_neutral is not None, g.logs()
     ws = g.w.wait_for_message('/winch/sensors', 10.0, where=lambda m: m.fault_flags & WS.FAULT_UNDERVOLTAGE)
@@ -100,7 +101,7 @@ def test_battery_sag_below_undervoltage_trips_neutral(graph):
     assert not g.estop(rearm=True).success
     counts, diags = finish_and_read_bag(g)
     assert diag_mentions(diags, 'winch_driver', 'UNDERVOLTAGE')
-    record('battery sag 8 V (below the 18 V limit)', reaction='driver UNDERVOLTAGE after its 2 s hold, neutral; '
+    record('battery sag 10 V (below the 18 V limit)', reaction='driver UNDERVOLTAGE after its 2 s hold, neutral; '
            'controller FAULT (driver fault); re-arm refused while low',
            reaction_ms=round((t_neutral - t0) * 1e3, 1), min_altitude_m=round(min_alt, 1),
            bag_messages=sum(counts.values()))

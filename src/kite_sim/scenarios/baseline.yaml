@@ -18,7 +18,7 @@ glider:
   pitch_setpoint_deg: 5
 controller:
   mode: auto
-  deploy_current_a: 20
+  deploy_current_a: 15    # the controller's default: at 20 A this winch holds the glider at its 0 V point
   retrieve_current_a: 5
   storage_current_a: 4
   deploy_pitch_deg: 20

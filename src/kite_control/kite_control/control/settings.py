@@ -26,8 +26,9 @@ class ControllerSettings:
     # launch (Figure 10.3)
     launch_time_s: float = _f(20.0, 'launch profile total time tTot, s (field-tunable)', 6.5, 300.0)
     pitch_launch_rad: float = _f(10 * DEG, 'pitch set-point during launch, rad', -0.5, 0.6)
-    # deploy (Figure 10.8) and storage PI (10.3.2)
-    deploy_current_a: float = _f(20.0, 'reel-out main current set-point magnitude, A (main current = -this)',
+    # deploy (Figure 10.8) and storage PI (10.3.2); 15 A, not the thesis's 20: at 20 A the default winch (chain
+    # gear, storage drum) holds the Aerosonde at its 0 V point in 22 m/s and generates nothing (docs/sim.md)
+    deploy_current_a: float = _f(15.0, 'reel-out main current set-point magnitude, A (main current = -this)',
                                  0.0, 40.0)
     storage_current_a: float = _f(4.0, 'storage drum current set-point magnitude, A (reel-in torque)', 0.0, 10.0)
     storage_kp_v_per_a: float = _f(0.1, 'storage current PI proportional gain, V/A', 0.0, 10.0)
