@@ -1,14 +1,13 @@
-"""Controller benchmark: Table 6.4 reproduced by `kite sim` (AUTO, the thesis's heuristic), and
-ADAPTIVE against AUTO at 20, 22, 25 and 28 m/s (gear 2, the thesis-6.4c settings for AUTO), ADAPTIVE
-at AUTO's relay lengths, and both at 22 and 25 m/s with the motor's 12.5 A continuous limit on (600 s).
+"""Controller benchmark: ADAPTIVE against AUTO at 18, 20, 22, 25 and 28 m/s (gear 2, the thesis-6.4c settings
+for AUTO), ADAPTIVE at AUTO's relay lengths, and both at 22 and 25 m/s with the motor's 12.5 A continuous
+limit on (600 s).
 
 Then the full graph as processes (sim, driver, estimator, controller) at control_rate_hz 50 and 100:
 the controller's own sensor-to-command latency (p50, p99: command time minus the sensor stamp of the
 /winch/state it used, so it includes the wait for the next control tick) and its achieved rate,
 read from its /diagnostics.
 
-Writes docs/benchmarks/controller.json and docs/img/controller-table64-reelout.png (our AUTO reel-out
-speed and tension per Table 6.4 row against the reel-out speed the thesis's efficiency implies).
+Writes docs/benchmarks/controller.json (Table 6.4 is benchmarks/bench_table64.py).
 Run from the repo root with env.sh sourced:
     python benchmarks/bench_controller.py [--duration S] [--jobs N] [--estimators lag,kalman]
     python benchmarks/bench_controller.py --latency-only      (merges the latency figures in)
@@ -25,12 +24,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 from kite_control.batch import run
 
-THESIS_ROWS = [  # scenario, Table 6.4: mech W, elec W, efficiency
-    ('thesis-6.2', 111, 70, 0.63), ('thesis-6.4c', 130, 80, 0.62),
-    ('thesis-6.5b', 70, 37, 0.53), ('thesis-6.5e', 184, 121, 0.65)]
-WINDS = (20, 22, 25, 28)
-TABLE_MIN_S = 600.0
-FIGURE = 'docs/img/controller-table64-reelout.png'
+WINDS = (18, 20, 22, 25, 28)
 KEYS = ('cycles', 'mean_mech_power_w', 'mean_elec_power_w', 'efficiency', 'cycle_duration_s', 'min_tension_n',
         'crashed', 'stalled', 'slack', 'slack_time_s', 'aero_out_of_range_s', 'max_alpha_deg', 'cable_min_m',
         'cable_max_m', 'realtime_factor', 'final_mode', 'speed_rms_error_mps', 'tension_rms_error_n',
@@ -48,61 +42,6 @@ def _one(job):
     out['sim_step_s'] = load_scenario(scenario, list(overrides)).raw['sim']['step_s']
     out.update(scenario=scenario, overrides=list(overrides), wall_s=time.perf_counter() - t0)
     return out
-
-
-def _reel_out_points(job):
-    """A Table 6.4 row with its trace: the summary, plus (speed, tension) of the truth every 0.5 s while
-    AUTO reels out, after the warm-up cycle (what the figure plots)."""
-    scenario, duration, overrides = job
-    t0 = time.perf_counter()
-    r = run(scenario, duration, overrides, keep_trace=True)
-    out = {k: r.summary.get(k) for k in KEYS}
-    tr = r.trace
-    start = r.cycles[0].start_time_s + r.cycles[0].duration_s if r.cycles else float('inf')
-    pts, last = [], -1e9
-    for t, ph, v, tension in zip(tr['t'], tr['phase'], tr['speed'], tr['tension'], strict=True):
-        if ph == 1 and t >= start and t - last >= 0.5:
-            pts.append((round(v, 3), round(tension, 1)))
-            last = t
-    out.update(scenario=scenario, overrides=list(overrides), wall_s=time.perf_counter() - t0, reel_out_points=pts)
-    return out
-
-
-def implied_reel_out(scenario: str, efficiency: float) -> dict:
-    """What Table 6.4's efficiency implies for the reel-out, if all the loss were the armature's in
-    reel-out (reel-in neglected, so a lower bound on the speed): eta = 1 - R i / (K_e omega) (eq 3.25 at
-    steady speed), omega = k v, T = k K_t i (eq 3.24)."""
-    from kite_control.batch import controller_settings
-    from kite_sim.scenario import load_scenario
-    s = controller_settings(load_scenario(scenario))
-    k, i = s.winch_ratio_per_m, s.deploy_current_a
-    return {'tension_n': k * s.motor_k_t_nm_per_a * i,
-            'speed_mps': s.motor_resistance_ohm * i / ((1.0 - efficiency) * s.motor_k_e_vs_per_rad * k)}
-
-
-def table64_figure(rows: list, path: str) -> None:
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(8, 5))
-    for r, colour in zip(rows, ('C0', 'C1', 'C2', 'C3'), strict=False):
-        pts = r.get('reel_out_points') or []
-        if pts:
-            ax.scatter([p[0] for p in pts], [p[1] for p in pts], s=6, color=colour, alpha=0.4,
-                       label=f"{r['scenario']}: ours, AUTO reel-out ({r['mean_elec_power_w']:.0f} W elec.)")
-        imp = r['thesis_implied_reel_out']
-        ax.scatter([imp['speed_mps']], [imp['tension_n']], s=120, marker='X', color=colour, edgecolor='k',
-                   label=f"{r['scenario']}: thesis-implied ({r['thesis_elec_w']} W elec., "
-                         f"{r['thesis_efficiency']:.0%})")
-    ax.set_xlabel('cable speed during reel-out, m/s (+ pay-out)')
-    ax.set_ylabel('tether tension, N')
-    ax.set_title('Table 6.4: our glider\'s reel-out against the speed the thesis\'s efficiency implies')
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc='best')
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def latency(rate_hz: float, seconds: float = 20.0) -> dict:
@@ -168,9 +107,6 @@ def main() -> int:
         print(json.dumps(doc['latency'], indent=1))
         return 0
     ests = [e for e in a.estimators.split(',') if e]
-    # the Table 6.4 rows over at least 600 s: thesis-6.2's reel-out alone takes ~140 s
-    table_s = max(a.duration, TABLE_MIN_S)
-    row_jobs = [(sc, table_s, []) for sc, *_ in THESIS_ROWS]
     jobs = []
     for est in ests:
         for w in WINDS:
@@ -180,6 +116,10 @@ def main() -> int:
     # ADAPTIVE at AUTO's own relay lengths (80-160 m): what the longer reel-out contributes
     same_relay = [('thesis-6.4c', a.duration, [f'wind.speed_mps={w}', 'controller.mode=adaptive',
                                                'controller.adaptive_cable_max_m=0', 'estimator=lag']) for w in WINDS]
+    # is the reel-in spoiler still needed? (the thesis's Chapter 7 finds shaped trajectories need none)
+    no_spoiler = [('thesis-6.4c', a.duration, [f'wind.speed_mps={w}', 'controller.mode=adaptive',
+                                               'controller.adaptive_spoiler_fraction=0', 'estimator=lag'])
+                  for w in WINDS]
     # within the motor's rating: the thesis scenarios switch the rms limit off (main_current_cont_a 29)
     rated = [('thesis-6.4c', RATED_S, [f'wind.speed_mps={w}', f'controller.mode={mode}',
                                        'controller.main_current_cont_a=12.5', 'estimator=lag'])
@@ -187,16 +127,10 @@ def main() -> int:
     t0 = time.perf_counter()
     load_before = os.getloadavg()
     with ProcessPoolExecutor(a.jobs) as ex:
-        rows = list(ex.map(_reel_out_points, row_jobs))
         rest = list(ex.map(_one, jobs))
         same = list(ex.map(_one, same_relay))
+        bare = list(ex.map(_one, no_spoiler))
         rated_rows = list(ex.map(_one, rated))
-    thesis = []
-    for (sc, mech, elec, eff), r in zip(THESIS_ROWS, rows, strict=True):
-        thesis.append(dict(r, thesis_mech_w=mech, thesis_elec_w=elec, thesis_efficiency=eff,
-                           elec_ratio_to_thesis=(r['mean_elec_power_w'] / elec) if elec else None,
-                           thesis_implied_reel_out=implied_reel_out(sc, eff)))
-    table64_figure(thesis, FIGURE)
     sweep = []
     i = 0
     for est in ests:
@@ -207,12 +141,13 @@ def main() -> int:
             sweep.append({'estimator': est, 'wind_mps': w, 'auto': auto, 'adaptive': adaptive,
                           # no AUTO cycle after the warm-up: no ratio (the thesis's heuristic failing)
                           'elec_ratio_adaptive_to_auto': (pd / pa) if auto['cycles'] and pa > 0 else None})
-    doc = {'what': 'kite sim runs of the controller: Table 6.4 rows (AUTO) and ADAPTIVE vs AUTO, gear 2',
+    doc = {'what': 'kite sim runs of the controller: ADAPTIVE vs AUTO, gear 2 (Table 6.4: bench_table64.py)',
            'duration_s': a.duration, 'machine': f'{platform.machine()} {os.cpu_count()} cpu',
-           'table_duration_s': table_s, 'load_average_before': load_before, 'load_average_after': os.getloadavg(),
-           'wall_s': time.perf_counter() - t0, 'table_6_4': thesis, 'table_6_4_figure': FIGURE,
+           'load_average_before': load_before, 'load_average_after': os.getloadavg(),
+           'wall_s': time.perf_counter() - t0,
            'adaptive_vs_auto': sweep,
            'adaptive_at_auto_relay': [dict(r, wind_mps=w) for w, r in zip(WINDS, same, strict=True)],
+           'adaptive_without_spoiler': [dict(r, wind_mps=w) for w, r in zip(WINDS, bare, strict=True)],
            'rated_current': [dict(r, wind_mps=w, mode=m) for (w, m), r in
                              zip([(w, m) for w in RATED_WINDS for m in ('auto', 'adaptive')], rated_rows, strict=True)]}
     if not a.no_latency:
@@ -226,9 +161,6 @@ def main() -> int:
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
     with open(a.out, 'w', encoding='utf-8') as f:
         json.dump(doc, f, indent=1, default=str)
-    for r in thesis:
-        print(f"{r['scenario']}: mech {r['mean_mech_power_w']:.0f} W (thesis {r['thesis_mech_w']}), "
-              f"elec {r['mean_elec_power_w']:.0f} W (thesis {r['thesis_elec_w']}), cycles {r['cycles']}")
     for s in sweep:
         print(f"{s['estimator']} {s['wind_mps']} m/s: AUTO {s['auto']['mean_elec_power_w']:.0f} W, ADAPTIVE "
               f"{s['adaptive']['mean_elec_power_w']:.0f} W, ratio {s['elec_ratio_adaptive_to_auto']}, "
@@ -237,6 +169,10 @@ def main() -> int:
     for r in doc['adaptive_at_auto_relay']:
         print(f"ADAPTIVE at 80-160 m, {r['wind_mps']} m/s: {r['mean_elec_power_w']:.0f} W, stall {r['stalled']}, "
               f"slack {r['slack_time_s']:.1f} s")
+    for r in doc['adaptive_without_spoiler']:
+        print(f"ADAPTIVE without the spoiler, {r['wind_mps']} m/s: {r['mean_elec_power_w']:.0f} W, "
+              f"stall {r['stalled']}, "
+              f"slack {r['slack_time_s']:.1f} s, aero out of range {r['aero_out_of_range_s']:.1f} s")
     for r in doc['rated_current']:
         print(f"12.5 A rms limit, {r['mode']} {r['wind_mps']} m/s: {r['mean_elec_power_w']:.0f} W, "
               f"rms {r['main_current_rms_a']:.1f} A, cycles {r['cycles']}")

@@ -37,11 +37,15 @@ SET_POINT_A = 26.0
 RELAY = ['controller.cable_min_m=95', 'controller.cable_max_m=115', 'controller.storage_current_a=0',
          'controller.deploy_current_a=20', 'controller.main_current_cont_a=12.5', 'sim.start=airborne']
 CONFIGS = {   # name: (scenario, overrides)
-    'full-graph test (thesis defaults: retrieve 5 A at 1 deg), relay 95-115 m': (
+    'full-graph test (thesis defaults: retrieve 5 A at 1 deg), relay 95-115 m, airborne at 80 m': (
+        'thesis-6.4c', RELAY + ['controller.retrieve_current_a=5', 'controller.pitch_retrieve_rad=0.01745',
+                                'glider.airborne_length_m=80']),
+    'the same, airborne at 100 m (the first reel-out from rest reaches the first turn at 4.2 m/s)': (
         'thesis-6.4c', RELAY + ['controller.retrieve_current_a=5', 'controller.pitch_retrieve_rad=0.01745']),
     'thesis-6.4c set-points (retrieve 3 A at -3 deg), relay 95-115 m': (
         'thesis-6.4c', RELAY + ['controller.retrieve_current_a=3', 'controller.pitch_retrieve_rad=-0.0524']),
-    'soak (baseline, the node defaults)': ('baseline', ['sim.start=airborne', 'controller.main_current_cont_a=12.5']),
+    'soak (baseline, the node defaults: 15 A reel-out)': ('baseline', ['sim.start=airborne',
+                                                                       'controller.main_current_cont_a=12.5']),
 }
 
 
@@ -56,7 +60,7 @@ def run(scenario: str, overrides, duration_s: float) -> dict:
     glider = state = pending = None
     pulse_us = 1500.0
     last = None                      # (count, event time) repeated while the encoder is silent (driver keep-alive)
-    max_i, over, trip = 0.0, 0, None
+    max_i, over, trip, max_at = 0.0, 0, None, None
     while t < duration_s:
         if not held:
             plant.step(READING_S)
@@ -69,7 +73,8 @@ def run(scenario: str, overrides, duration_s: float) -> dict:
             trip = round(t, 3)
             break
         if not held:
-            max_i = max(max_i, abs(truth.main_current_a))
+            if abs(truth.main_current_a) > max_i:
+                max_i, max_at = abs(truth.main_current_a), (round(t, 2), P.MODE_NAMES[pm.mode], pm.phase)
             over += abs(truth.main_current_a) > SET_POINT_A
         events = [(e.position, e.event_time_s) for e in plant.encoder_events()]
         if not events:
@@ -107,7 +112,7 @@ def run(scenario: str, overrides, duration_s: float) -> dict:
     cycles = pm.accounting.as_list()[1:]            # the first starts off the relay
     duration = sum(c['duration_s'] for c in cycles)
     return {'scenario': scenario, 'overrides': list(overrides), 'sim_s': round(t, 2), 'driver_trip_s': trip,
-            'max_true_main_current_a': round(max_i, 1), 'samples_over_26_a': over,
+            'max_true_main_current_a': round(max_i, 1), 'max_current_at': max_at, 'samples_over_26_a': over,
             'cycles': len(cycles), 'final_mode': P.MODE_NAMES[pm.mode],
             'mean_elec_power_w': round(sum(c['elec_energy_generated_j'] for c in cycles) / duration, 1)
             if duration > 0 else None}

@@ -3,13 +3,11 @@
 Anti-windup by clamping: the integrator stops only while the elevator is saturated and the error would
 push it further, so the integral can hold the -0.55..-0.6 rad of trim that a 20 deg reel-out needs.
 """
-import math
 
 import pytest
 
 from kite_sim.autopilot import AutopilotGains, surfaces
-from kite_sim.pitch_step import pitch_step
-from kite_sim.plant import Plant
+from kite_sim.pitch_step import pitch_step, reel_out_hold
 from kite_sim.scenario import load_scenario
 
 G = AutopilotGains()
@@ -53,49 +51,14 @@ def test_step_response_on_a_fixed_tether_across_the_airspeed_range(wind_mps):
     assert abs(r.error_at_5s_deg) < 0.5, r
 
 
-def _steady_reel_out(scenario, pitch_deg, seconds):
-    """The plant alone at the row's wind and gear, reeling out at the row's deploy current (the Figure
-    10.8 law on the true motor speed) at pitch_deg, until the flight is steady."""
-    sc = load_scenario(scenario, ['sim.start=airborne', f'glider.pitch_setpoint_deg={pitch_deg}'])
-    plant = Plant(sc)
-    w = sc.winch_params().main
-    i_set = float(sc.controller['deploy_current_a'])
-
-    def tick():
-        tr = plant.truth()
-        v = max(0.0, w.k_e_vs_per_rad * tr.motor_speed_radps - i_set * w.resistance_ohm)
-        plant.set_pulses(1500.0 + 500.0 * min(1.0, v / tr.battery_voltage_v), 1500.0)
-        plant.step(0.02)
-        return plant.truth()
-
-    while plant.t < seconds:
-        tick()
-    return plant, tick
-
-
 @pytest.mark.parametrize('scenario', TABLE_6_4)
 def test_pitch_settles_at_the_set_point_in_each_table_6_4_reel_out(scenario):
     """In a steady 20 deg reel-out at the row's conditions the set-point steps to 18 deg and back: from 5 s
     after each step the pitch is within 0.5 deg, except while the elevator is at its limit (no authority)."""
-    plant, tick = _steady_reel_out(scenario, 20.0, 60.0)
-    lim = plant.gains.surface_limit_rad
-    off, saturated, n = [], 0, 0
-    for to_deg in (18.0, 20.0):
-        plant.set_pitch_setpoint(math.radians(to_deg))
-        t_step = plant.t
-        while plant.t < t_step + 30.0:
-            tr = tick()
-            if plant.t - t_step < 5.0:
-                continue
-            assert not tr.events & 1, f'slack at {plant.t:.1f} s: not a steady reel-out'
-            n += 1
-            at_limit = abs(tr.surfaces_rad[0]) >= lim - 1e-6
-            saturated += at_limit
-            err = math.degrees(tr.pitch_setpoint_rad - tr.pitch_rad)
-            if abs(err) > 0.5 and not at_limit:
-                off.append((to_deg, round(plant.t - t_step, 2), round(err, 2), round(tr.surfaces_rad[0], 3)))
-    assert not off, f'{len(off)} samples more than 0.5 deg off with authority left, first {off[:5]}'
-    if scenario != 'thesis-6.2':
-        assert saturated == 0, f'{saturated} of {n} samples with the elevator at its limit'
+    for hold in reel_out_hold(scenario, (18.0, 20.0)):
+        assert not hold.slack, f'{hold}: slack, not a steady reel-out'
+        assert hold.max_error_deg <= 0.5, hold
+        if scenario != 'thesis-6.2':
+            assert hold.saturated_fraction == 0.0, hold
     # 6.2 (gear 3.43, 160 N) reels out at ~1.4 m/s: 20 deg would need more than the full elevator there
-    # (trim alpha at -0.6 rad is 15.3 deg; docs/sim.md, "What the thesis says and what we get")
+    # (trim alpha at -0.6 rad is 15.3 deg; docs/sim.md, "Autopilot")

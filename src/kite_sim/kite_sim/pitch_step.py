@@ -58,3 +58,58 @@ def pitch_step(wind_mps: float, from_deg: float = 5.0, to_deg: float = 10.0,
     return StepResponse(wind_mps=wind_mps, airspeed_mps=airspeed, from_deg=from_deg, to_deg=to_deg,
                         rise_time_s=t90 - t10, overshoot_pct=max(0.0, (peak - 1.0) * 100.0),
                         error_at_5s_deg=err5, max_elevator_rad=max_elev)
+
+
+@dataclass(frozen=True)
+class ReelOutHold:
+    scenario: str
+    to_deg: float
+    reel_out_speed_mps: float        # at the end of the 30 s after the step
+    max_error_deg: float             # |set-point - pitch| from 5 s after the step, with authority left
+    max_error_saturated_deg: float   # the same while the elevator is at its limit
+    saturated_fraction: float
+    slack: bool
+
+
+def steady_reel_out(scenario: str, pitch_deg: float, seconds: float):
+    """The plant alone at a scenario's wind and gear, reeling out at its controller.deploy_current_a (the
+    Figure 10.8 law on the true motor speed) at pitch_deg until the flight is steady; (plant, tick)."""
+    sc = load_scenario(scenario, ['sim.start=airborne', f'glider.pitch_setpoint_deg={pitch_deg}'])
+    plant = Plant(sc)
+    w = sc.winch_params().main
+    i_set = float(sc.controller['deploy_current_a'])
+
+    def tick():
+        tr = plant.truth()
+        v = max(0.0, w.k_e_vs_per_rad * tr.motor_speed_radps - i_set * w.resistance_ohm)   # Figure 10.8
+        plant.set_pulses(1500.0 + 500.0 * min(1.0, v / tr.battery_voltage_v), 1500.0)
+        plant.step(TICK_S * 2)
+        return plant.truth()
+
+    while plant.t < seconds:
+        tick()
+    return plant, tick
+
+
+def reel_out_hold(scenario: str, steps_deg: Sequence[float] = (18.0, 20.0), settle_s: float = 60.0) -> list:
+    """A steady 20 deg reel-out whose set-point steps through steps_deg, 30 s each: the pitch error from
+    5 s after each step, split by whether the elevator had authority left."""
+    plant, tick = steady_reel_out(scenario, 20.0, settle_s)
+    lim = plant.gains.surface_limit_rad
+    out = []
+    for to_deg in steps_deg:
+        plant.set_pitch_setpoint(math.radians(to_deg))
+        t_step, worst, worst_sat, sat, n, slack = plant.t, 0.0, 0.0, 0, 0, False
+        while plant.t < t_step + AFTER_S * 3 - 1e-9:
+            tr = tick()
+            if plant.t - t_step < 5.0:
+                continue
+            slack |= bool(tr.events & 1)
+            n += 1
+            err = abs(math.degrees(tr.pitch_setpoint_rad - tr.pitch_rad))
+            if abs(tr.surfaces_rad[0]) >= lim - 1e-6:
+                sat, worst_sat = sat + 1, max(worst_sat, err)
+            else:
+                worst = max(worst, err)
+        out.append(ReelOutHold(scenario, to_deg, tr.cable_speed_mps, worst, worst_sat, sat / n, slack))
+    return out
