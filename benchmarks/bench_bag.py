@@ -358,7 +358,7 @@ def bench_replay_estimator(tmp: str, bag_path: str) -> dict:
 def bench_identify(tmp: str) -> dict:
     """kite up --profile identify-sim --record, the Figure 9.3 sequence (loaded, tether parted) driven
     by `kite identify --sequence --run`, then `kite identify BAG --json` against the simulator's values."""
-    from kite_sim.winch_params import THESIS_WINCH
+    from kite_model.winch import THESIS_WINCH
     folder = os.path.join(tmp, 'identify')
     up = subprocess.Popen([KITE, 'up', '--profile', 'identify-sim', '--record', folder, '--headless',
                            '--duration', '600', '--startup-timeout', '90'], stdout=subprocess.PIPE,

@@ -28,8 +28,8 @@ from kite_common.qos import STREAM  # noqa: E402
 from kite_common.timeutil import stamp_to_s  # noqa: E402
 from kite_interfaces.msg import HwServo, WinchCommand, WinchSensors  # noqa: E402
 from kite_interfaces.srv import EStop  # noqa: E402
+from kite_model.phidgets import ratio_from_1122_current, sensor_v_from_1135_voltage  # noqa: E402
 from kite_winch_driver.backends.base import Backend  # noqa: E402
-from kite_winch_driver.conversions import ratio_from_1122_current, sensor_v_from_1135_voltage  # noqa: E402
 from kite_winch_driver.core import DriverCore  # noqa: E402
 
 from helpers.procs import start_node  # noqa: E402

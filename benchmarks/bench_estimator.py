@@ -27,14 +27,10 @@ import numpy as np
 from kite_control.estimation import make_estimator
 from kite_control.estimation.base import SensorSample
 from kite_control.estimation.metrics import estimation_errors, rms
+from kite_model.phidgets import current_from_1122_ratio, voltage_from_1135
+from kite_model.rc_pulse import pulse_from_voltage, voltage_from_pulse
 from kite_sim.plant import Plant
 from kite_sim.scenario import load_scenario
-from kite_winch_driver.conversions import (
-    current_from_1122_ratio,
-    pulse_from_voltage,
-    voltage_from_1135,
-    voltage_from_pulse,
-)
 
 STEP_S = 0.004            # plant step: half the encoder's 8 ms event grid
 ANALOG_EVERY = 2          # 1122 / 1135 read every 8 ms (125 Hz)

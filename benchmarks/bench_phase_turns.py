@@ -22,14 +22,10 @@ from kite_control.batch import _estimator, controller_settings
 from kite_control.control import phases as P
 from kite_control.control.glider import GliderInfo
 from kite_control.estimation.base import SensorSample
+from kite_model.phidgets import current_from_1122_ratio, voltage_from_1135
+from kite_model.rc_pulse import pulse_from_voltage, voltage_from_pulse
 from kite_sim.plant import Plant
 from kite_sim.scenario import load_scenario
-from kite_winch_driver.conversions import (
-    current_from_1122_ratio,
-    pulse_from_voltage,
-    voltage_from_1135,
-    voltage_from_pulse,
-)
 from kite_winch_driver.safety import MAIN_OVERCURRENT, Safety
 
 READING_S, CONTROL_S, FRAME_S, TELEMETRY_S = 0.008, 0.02, 0.02, 0.2

@@ -15,9 +15,9 @@ import platform
 import time
 from pathlib import Path
 
+from kite_model.winch import THESIS_WINCH
 from kite_sim.plant import Plant
 from kite_sim.scenario import load_scenario
-from kite_sim.winch_params import THESIS_WINCH
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / 'docs' / 'benchmarks' / 'sim_core.json'

@@ -16,6 +16,7 @@
   <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>kite_interfaces</exec_depend>
   <exec_depend>kite_common</exec_depend>
+  <exec_depend>kite_model</exec_depend>
   <exec_depend>kite_sim</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -13,6 +13,7 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>kite_interfaces</exec_depend>
   <exec_depend>kite_common</exec_depend>
+  <exec_depend>kite_model</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>pymavlink</exec_depend>

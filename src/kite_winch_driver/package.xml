@@ -14,7 +14,7 @@
   <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>kite_interfaces</exec_depend>
   <exec_depend>kite_common</exec_depend>
-  <exec_depend>kite_sim</exec_depend>
+  <exec_depend>kite_model</exec_depend>
   <exec_depend>phidget22</exec_depend>
   <test_depend>python3-pytest</test_depend>
 

@@ -84,7 +84,7 @@ def test_sequence_matches_figure_9_3_shape():
 @pytest.mark.skipif(importlib.util.find_spec('kite_sim.plant') is None, reason='kite_sim.plant not built yet')
 def test_identifies_the_simulated_winch():
     from kite_control.bag.sim_test import run_sequence_in_sim
-    from kite_sim.winch_params import THESIS_WINCH
+    from kite_model.winch import THESIS_WINCH
     rec, k = run_sequence_in_sim('baseline')
     got = identify.identify(rec, k)
     m = THESIS_WINCH.main

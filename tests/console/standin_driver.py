@@ -14,7 +14,7 @@ from rclpy.qos import qos_profile_sensor_data
 from kite_common.main import run_node
 from kite_interfaces.msg import HwAnalog, HwEncoder, HwServo, WinchCommand, WinchSensors
 from kite_interfaces.srv import EStop
-from kite_sim.winch_params import COUNTS_PER_REV
+from kite_model.phidgets import COUNTS_PER_REV
 from kite_winch_driver import conversions as cv
 
 NEUTRAL = 1500.0

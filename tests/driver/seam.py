@@ -7,7 +7,7 @@ import sys
 import threading
 
 from kite_interfaces.msg import HwAnalog, HwEncoder, WinchCommand
-from kite_winch_driver.conversions import ratio_from_1122_current, sensor_v_from_1135_voltage
+from kite_model.phidgets import ratio_from_1122_current, sensor_v_from_1135_voltage
 
 CMD_PUBLISHER = os.path.join(os.path.dirname(__file__), 'cmd_publisher.py')
 

@@ -3,20 +3,21 @@ import math
 
 import pytest
 
+from kite_model.phidgets import (
+    cable_length_from_counts,
+    current_from_1122_ratio,
+    ratio_from_1122_current,
+    sensor_v_from_1135_voltage,
+    voltage_from_1135,
+)
+from kite_model.rc_pulse import pulse_from_voltage, voltage_from_pulse
 from kite_winch_driver.conversions import (
     MAIN_LIMITS,
     STORAGE_LIMITS,
     ChannelLimits,
     OverdriveWindow,
-    cable_length_from_counts,
-    current_from_1122_ratio,
     limited_pulse,
-    pulse_from_voltage,
-    ratio_from_1122_current,
-    sensor_v_from_1135_voltage,
     slew,
-    voltage_from_1135,
-    voltage_from_pulse,
 )
 
 

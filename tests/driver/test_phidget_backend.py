@@ -9,10 +9,10 @@ sys.path.insert(0, os.path.dirname(__file__))
 import fake_phidget22 as fake  # noqa: E402
 
 from kite_common.params import check  # noqa: E402
+from kite_model.phidgets import ratio_from_1122_current, sensor_v_from_1135_voltage  # noqa: E402
 from kite_winch_driver import safety as S  # noqa: E402
 from kite_winch_driver.backends.base import BackendError  # noqa: E402
 from kite_winch_driver.backends.phidget import PARAMS, PhidgetBackend  # noqa: E402
-from kite_winch_driver.conversions import ratio_from_1122_current, sensor_v_from_1135_voltage  # noqa: E402
 from kite_winch_driver.core import DriverCore  # noqa: E402
 
 

@@ -4,8 +4,8 @@ import random
 
 import pytest
 
+from kite_model.phidgets import ratio_from_1122_current, sensor_v_from_1135_voltage
 from kite_winch_driver import safety as S
-from kite_winch_driver.conversions import ratio_from_1122_current, sensor_v_from_1135_voltage
 from kite_winch_driver.safety import Safety, SafetySettings
 
 FRAME = 0.02

@@ -12,7 +12,8 @@ from typing import Callable, List
 import numpy as np
 
 from kite_control.estimation.base import SensorSample
-from kite_sim.winch_params import COUNTS_PER_REV, THESIS_WINCH, WinchParams
+from kite_model.phidgets import COUNTS_PER_REV
+from kite_model.winch import THESIS_WINCH, WinchParams
 
 
 @dataclass

@@ -9,7 +9,8 @@ from synth import simulate
 from kite_control.estimation import make_estimator
 from kite_control.estimation.base import SensorSample
 from kite_control.estimation.kalman import KalmanEstimator
-from kite_sim.winch_params import COUNTS_PER_REV, THESIS_WINCH
+from kite_model.phidgets import COUNTS_PER_REV
+from kite_model.winch import THESIS_WINCH
 
 K = THESIS_WINCH.k
 

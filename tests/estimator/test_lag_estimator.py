@@ -6,7 +6,8 @@ import pytest
 from kite_control.estimation import make_estimator
 from kite_control.estimation.base import SensorSample
 from kite_control.estimation.lag_estimator import LagEstimator
-from kite_sim.winch_params import COUNTS_PER_REV, THESIS_WINCH
+from kite_model.phidgets import COUNTS_PER_REV
+from kite_model.winch import THESIS_WINCH
 
 
 def ramp_samples(speed_mps, duration_s, current_a, period_s=0.008):

@@ -4,10 +4,10 @@ import re
 
 import pytest
 
+from kite_model.phidgets import ratio_from_1122_current as ratio_from_current
+from kite_model.winch import THESIS_WINCH
 from kite_sim.plant import BROKEN_WIRE_RATIO, FAULTS, Plant
 from kite_sim.scenario import load_scenario
-from kite_sim.sensors import ratio_from_current
-from kite_sim.winch_params import THESIS_WINCH
 
 R_MAIN = THESIS_WINCH.main.resistance_ohm
 SRV = os.path.join(os.path.dirname(__file__), '..', '..', 'src', 'kite_interfaces', 'srv', 'SimFault.srv')

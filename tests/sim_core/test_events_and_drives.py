@@ -3,10 +3,10 @@ import math
 
 import pytest
 
+from kite_model.rc_pulse import duty_from_pulse
 from kite_sim import events as ev
 from kite_sim.aerodynamics import AEROSONDE
 from kite_sim.plant import FAULTS, Plant
-from kite_sim.sabertooth import duty_from_pulse
 from kite_sim.scenario import load_scenario
 
 G = 9.80665

@@ -2,9 +2,9 @@
 import pytest
 
 from kite_common.yamlfile import ConfigError
+from kite_model.winch import GEAR_PRESETS
 from kite_sim.plant import Plant
 from kite_sim.scenario import list_scenarios, load_scenario
-from kite_sim.winch_params import GEAR_PRESETS
 
 THESIS_ROWS = {  # Table 6.4: wind, gear, retrieve A, deploy A, retrieve pitch deg
     'thesis-6.2': (22, 3.43, 5, 20, 1),

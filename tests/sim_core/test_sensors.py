@@ -4,9 +4,10 @@ import statistics
 
 import pytest
 
+from kite_model.phidgets import counts_from_motor_angle as counts_from_angle
 from kite_sim.plant import Plant
 from kite_sim.scenario import load_scenario
-from kite_sim.sensors import AnalogParams, AnalogSensors, Encoder, counts_from_angle
+from kite_sim.sensors import AnalogParams, AnalogSensors, Encoder
 
 
 def test_4096_counts_per_motor_revolution():

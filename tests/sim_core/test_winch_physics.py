@@ -3,12 +3,12 @@ import random
 
 import pytest
 
+from kite_model.winch import MAIN_MOTOR, THESIS_WINCH, MotorParams
 from kite_sim import dc_motor
 from kite_sim.battery import BatteryParams, terminal_voltage
 from kite_sim.plant import Plant
 from kite_sim.scenario import load_scenario
 from kite_sim.winch import WinchModel, tension_from_torque
-from kite_sim.winch_params import MAIN_MOTOR, THESIS_WINCH, MotorParams
 
 
 def test_eq_8_3_free_running_speed_at_24v_minus_12a():

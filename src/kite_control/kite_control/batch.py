@@ -20,16 +20,12 @@ from kite_control.control.glider import GliderInfo
 from kite_control.control.settings import ControllerSettings
 from kite_control.estimation import make_estimator
 from kite_control.estimation.base import SensorSample
+from kite_model.contract import EVENT_CRASH, EVENT_SLACK, EVENT_STALL, SIM_FAULT_LINK_LOSS
+from kite_model.phidgets import current_from_1122_ratio, voltage_from_1135
+from kite_model.rc_pulse import pulse_from_voltage, voltage_from_pulse
 from kite_sim.plant import Plant
 from kite_sim.scenario import load_scenario
-from kite_winch_driver.conversions import (
-    current_from_1122_ratio,
-    pulse_from_voltage,
-    voltage_from_1135,
-    voltage_from_pulse,
-)
 
-EVENT_SLACK, EVENT_STALL, EVENT_CRASH = 1, 2, 4
 TELEMETRY_PERIOD_S = 0.2          # MP2028 telemetry at 5 Hz (thesis Table 8.4)
 # scenario controller-section keys that are not settings: the cycle to run and the thesis's figures
 BATCH_KEYS = ('mode', 'thesis_mech_w', 'thesis_elec_w', 'thesis_efficiency')
@@ -116,7 +112,7 @@ def run(scenario_name: str, duration_s: Optional[float] = None, overrides: Seque
                                             storage_applied_voltage_v=v_storage))
             last_count, last_event_t = count, ev_t
         if t >= next_telemetry - 1e-9:
-            link = not (truth.active_faults & 8)
+            link = not (truth.active_faults & SIM_FAULT_LINK_LOSS)
             glider = GliderInfo(t_s=t, link_ok=link, relative_altitude_m=truth.height_m,
                                 airspeed_mps=truth.airspeed_mps, pitch_rad=truth.pitch_rad)
             next_telemetry += TELEMETRY_PERIOD_S

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 
-from kite_sim.winch_params import MotorParams
+from kite_model.winch import MotorParams
 
 QUASI_STATIC = 'quasi_static'
 FULL = 'full'

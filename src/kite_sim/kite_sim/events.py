@@ -11,11 +11,7 @@
 """
 from __future__ import annotations
 
-EVENT_SLACK = 1
-EVENT_STALL = 2
-EVENT_CRASH = 4
-EVENT_RELEASED = 8
-EVENT_ON_GROUND = 16
+from kite_model.contract import EVENT_CRASH, EVENT_ON_GROUND, EVENT_RELEASED, EVENT_SLACK, EVENT_STALL
 
 NAMES = {EVENT_SLACK: 'slack', EVENT_STALL: 'stall', EVENT_CRASH: 'crash', EVENT_RELEASED: 'released',
          EVENT_ON_GROUND: 'on_ground'}

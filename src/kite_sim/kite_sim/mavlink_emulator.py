@@ -17,11 +17,12 @@ from typing import Any, Callable, Dict, Optional, Protocol, Tuple
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from kite_model.contract import EVENT_CRASH, EVENT_ON_GROUND
+from kite_model.contract import SIM_FAULT_LINK_LOSS as FAULT_LINK_LOSS
+
 SYSTEM_ID = 1       # the autopilot (the bridge is a GCS: system 255, component 190)
 COMPONENT_ID = 1
 EARTH_RADIUS_M = 6378137.0  # WGS-84 equatorial radius: flat-earth lat/lon over a 1 km tether is exact enough
-FAULT_LINK_LOSS = 8         # kite_interfaces/SimFault FAULT_LINK_LOSS (kept here: no ROS import in the core)
-EVENT_CRASH, EVENT_ON_GROUND = 4, 16  # kite_interfaces/SimTruth EVENT_* bits
 MAX_DATAGRAMS_PER_POLL = 200          # a flood cannot starve the step loop
 
 TELEMETRY_IDS = (mavlink.MAVLINK_MSG_ID_ATTITUDE, mavlink.MAVLINK_MSG_ID_VFR_HUD,

@@ -13,6 +13,7 @@ import math
 from math import asin, atan2, cos, sin
 from typing import List, Optional
 
+from kite_model.contract import SIM_FAULTS
 from kite_sim import events as ev
 from kite_sim.aerodynamics import RHO_KG_M3, aero_body
 from kite_sim.autopilot import surfaces
@@ -32,9 +33,7 @@ EARTH_R_M = 6371000.0
 L, LD, PHI, PHID, TH, THD, QW, QX, QY, QZ, P, Q, R, S, SD, IM, IS, IPI, IRI, EMECH, EELEC, ECU, EFR = range(23)
 NSTATE = 23
 
-FAULTS = {'encoder_dropout': 1, 'stuck_main_current': 2, 'battery_sag': 4, 'link_loss': 8, 'gust': 16,
-          'cable_break': 32, 'stall': 64, 'storage_overspeed': 128, 'drum_jam': 256, 'sensor_wire': 512,
-          'analog_detach': 1024}
+FAULTS = SIM_FAULTS
 DEFAULT_SAG_V = 5.0                 # battery_sag with value 0: ~20 % of 25 V
 DEFAULT_STALL_PITCH_RAD = 0.7       # stall fault with value 0: pitch up 40 deg
 OVERSPEED_FACTOR = 1.3              # storage_overspeed with value 0: 1.3 x its 12 V free speed

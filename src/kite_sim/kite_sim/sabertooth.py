@@ -13,8 +13,8 @@ import math
 from dataclasses import dataclass
 from typing import Optional
 
-NEUTRAL_US = 1500.0
-HALF_RANGE_US = 500.0
+from kite_model.rc_pulse import duty_from_pulse
+
 MIN_US, MAX_US = 1000.0, 2000.0
 
 
@@ -24,12 +24,6 @@ class SabertoothParams:
     peak_a: float = 50.0
     peak_budget_s: float = 2.0      # seconds at peak before the limit falls to cont_a (assumed)
     rc_timeout_s: float = 0.1       # R/C signal-loss failsafe delay (assumed)
-
-
-def duty_from_pulse(pulse_us: float) -> float:
-    """Fraction of battery voltage for an R/C pulse, clamped to +-1 (1000/1500/2000 us)."""
-    d = (pulse_us - NEUTRAL_US) / HALF_RANGE_US
-    return 1.0 if d > 1.0 else (-1.0 if d < -1.0 else d)
 
 
 def check_pulse(name: str, pulse_us: Optional[float]) -> Optional[float]:

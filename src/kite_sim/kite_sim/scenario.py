@@ -15,13 +15,13 @@ from typing import Any, Callable, Dict, Iterable, List, Optional
 import yaml
 
 from kite_common.yamlfile import ConfigError, YamlDoc, load_yaml
+from kite_model.winch import GEAR_PRESETS, THESIS_WINCH, WinchParams
 from kite_sim import aerodynamics
 from kite_sim.autopilot import AutopilotGains
 from kite_sim.battery import BatteryParams
 from kite_sim.dc_motor import MOTOR_MODELS
 from kite_sim.sabertooth import SabertoothParams
 from kite_sim.sensors import AnalogParams
-from kite_sim.winch_params import GEAR_PRESETS, THESIS_WINCH, WinchParams
 from kite_sim.wind import WindParams
 
 OPAQUE = ('controller', 'estimator')

@@ -3,25 +3,24 @@
 Encoder: HighSpeed Encoder 1047 on the main motor shaft, a 1024-cycle quadrature disc = 4096 counts per
 motor revolution; it reports a position-change event at most every 8 ms (its 125 Hz data interval),
 and only when the position changed, with the counts and the ms since the previous event.
-Analog: InterfaceKit 8/8/8 inputs; 1122 30 A current sensor: ratio = (A + 37.8787) * 0.0132 (the
-inverse of the datasheet's A = ratio / 0.0132 - 37.8787); 1135 voltage divider: volts = V * 0.0681 + 2.5.
+Analog: InterfaceKit 8/8/8 inputs; the 1122 and 1135 formulas' inverses (kite_model.phidgets).
 Gaussian noise (the thesis found the measurements noisy, 8.8) and quantisation to the ADC step
 (10-bit-like: 0.001 of ratio, 5 mV; assumed), clamped to the sensor's 0..1 ratio / 0..5 V range.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import List, NamedTuple, Optional
 
 import numpy as np
 
-from kite_sim.winch_params import COUNTS_PER_REV
-
-ENCODER_INTERVAL_S = 0.008        # 1047: position-change events no closer than 8 ms
-RATIO_PER_A, RATIO_OFFSET_A = 0.0132, 37.8787   # 1122 DC
-VOLT_PER_V, VOLT_OFFSET_V = 0.0681, 2.5         # 1135
-TWO_PI = 2.0 * math.pi
+from kite_model.phidgets import (
+    COUNTS_PER_REV,
+    ENCODER_INTERVAL_S,
+    counts_from_motor_angle,
+    ratio_from_1122_current,
+    sensor_v_from_1135_voltage,
+)
 
 
 class EncoderEvent(NamedTuple):
@@ -37,20 +36,6 @@ class AnalogReading(NamedTuple):
     battery_sensor_v: float
 
 
-def counts_from_angle(angle_rad: float, counts_per_rev: int = COUNTS_PER_REV) -> int:
-    return math.floor(angle_rad / TWO_PI * counts_per_rev)
-
-
-def ratio_from_current(current_a: float) -> float:
-    """1122 voltage ratio for a current (noise-free, unquantised)."""
-    return (current_a + RATIO_OFFSET_A) * RATIO_PER_A
-
-
-def sensor_volts_from_voltage(voltage_v: float) -> float:
-    """1135 output volts for a battery voltage (noise-free, unquantised)."""
-    return voltage_v * VOLT_PER_V + VOLT_OFFSET_V
-
-
 class Encoder:
     """Samples the motor angle on the 8 ms grid and emits an event when the count changed."""
 
@@ -62,11 +47,11 @@ class Encoder:
         self.pending: List[EncoderEvent] = []
 
     def reset_to(self, angle_rad: float, t_s: float) -> None:
-        self.reported = counts_from_angle(angle_rad, self.cpr)
+        self.reported = counts_from_motor_angle(angle_rad, self.cpr)
         self.last_event_s = t_s
 
     def sample(self, t_s: float, angle_rad: float) -> Optional[EncoderEvent]:
-        pos = counts_from_angle(angle_rad, self.cpr)
+        pos = counts_from_motor_angle(angle_rad, self.cpr)
         if self.dropout or pos == self.reported:
             return None
         ev = EncoderEvent(pos, pos - self.reported, (t_s - self.last_event_s) * 1000.0, t_s)
@@ -104,13 +89,15 @@ class AnalogSensors:
     def read(self, main_a: float, storage_a: float, battery_v: float) -> AnalogReading:
         p = self.p
         n = self._rng.standard_normal(3) if (p.current_noise_a > 0 or p.voltage_noise_v > 0) else (0, 0, 0)
-        rm = quantise(ratio_from_current(main_a + p.current_noise_a * float(n[0])), p.ratio_step, 0.0, 1.0)
-        rs = quantise(ratio_from_current(storage_a + p.current_noise_a * float(n[1])), p.ratio_step, 0.0, 1.0)
-        vb = quantise(sensor_volts_from_voltage(battery_v + p.voltage_noise_v * float(n[2])), p.volts_step, 0.0, 5.0)
+        ratio, volts = ratio_from_1122_current, sensor_v_from_1135_voltage
+        rm = quantise(ratio(main_a + p.current_noise_a * float(n[0])), p.ratio_step, 0.0, 1.0)
+        rs = quantise(ratio(storage_a + p.current_noise_a * float(n[1])), p.ratio_step, 0.0, 1.0)
+        vb = quantise(volts(battery_v + p.voltage_noise_v * float(n[2])), p.volts_step, 0.0, 5.0)
         if self.stuck_main is not None:
             rm = self.stuck_main
         self.last = AnalogReading(rm, rs, vb)
         return self.last
 
     def stick_main(self, stuck: bool) -> None:
-        self.stuck_main = (self.last.main_current_ratio if self.last else ratio_from_current(0.0)) if stuck else None
+        frozen = self.last.main_current_ratio if self.last else ratio_from_1122_current(0.0)
+        self.stuck_main = frozen if stuck else None

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from kite_sim.winch_params import WinchParams
+from kite_model.winch import WinchParams
 
 
 def tension_from_torque(torque_nm: float, gear_ratio: float, capstan_radius_m: float) -> float:

@@ -8,7 +8,8 @@ from typing import Any, List, Mapping, Tuple
 
 from kite_common.params import ParamSpec
 from kite_common.realtime import realtime_spec
-from kite_sim.winch_params import COUNTS_PER_REV, THESIS_WINCH
+from kite_model.phidgets import COUNTS_PER_REV
+from kite_model.winch import THESIS_WINCH
 from kite_winch_driver.conversions import ChannelLimits
 from kite_winch_driver.safety import SafetySettings
 

@@ -16,40 +16,33 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Deque, Dict, List, Optional, Tuple
 
+from kite_model.contract import FAULT_COMMAND_STALE as COMMAND_STALE
+from kite_model.contract import FAULT_DEVICE_DETACHED as DEVICE_DETACHED
+from kite_model.contract import FAULT_ENCODER_STALE as ENCODER_STALE
+from kite_model.contract import FAULT_ESTOP as ESTOP
+from kite_model.contract import FAULT_MAIN_OVERCURRENT as MAIN_OVERCURRENT
+from kite_model.contract import FAULT_NAMES, flag_names
+from kite_model.contract import FAULT_NOT_ARMED as NOT_ARMED
+from kite_model.contract import FAULT_SENSOR_RANGE as SENSOR_RANGE
+from kite_model.contract import FAULT_STORAGE_OVERSPEED as STORAGE_OVERSPEED
+from kite_model.contract import FAULT_UNDERVOLTAGE as UNDERVOLTAGE
+from kite_model.phidgets import current_from_1122_ratio, voltage_from_1135
+from kite_model.rc_pulse import NEUTRAL_US, voltage_from_pulse
 from kite_winch_driver.conversions import (
     MAIN_LIMITS,
-    NEUTRAL_US,
     STORAGE_LIMITS,
     ChannelLimits,
     OverdriveWindow,
-    current_from_1122_ratio,
     limited_pulse,
     slew,
-    voltage_from_1135,
-    voltage_from_pulse,
 )
 from kite_winch_driver.stuck_sensor import StuckSensor
 
-# Fault bits: the same values as kite_interfaces/WinchSensors FAULT_* (no msg import in the core).
-COMMAND_STALE = 1
-ESTOP = 2
-MAIN_OVERCURRENT = 4
-STORAGE_OVERSPEED = 8
-UNDERVOLTAGE = 16
-ENCODER_STALE = 32
-SENSOR_RANGE = 64
-DEVICE_DETACHED = 128
-NOT_ARMED = 256
-
-FAULT_NAMES = {COMMAND_STALE: 'COMMAND_STALE', ESTOP: 'ESTOP', MAIN_OVERCURRENT: 'MAIN_OVERCURRENT',
-               STORAGE_OVERSPEED: 'STORAGE_OVERSPEED', UNDERVOLTAGE: 'UNDERVOLTAGE',
-               ENCODER_STALE: 'ENCODER_STALE', SENSOR_RANGE: 'SENSOR_RANGE',
-               DEVICE_DETACHED: 'DEVICE_DETACHED', NOT_ARMED: 'NOT_ARMED'}
 _CONTROLLER_LATCHES = COMMAND_STALE | NOT_ARMED
 
 
 def fault_names(bits: int) -> List[str]:
-    return [name for bit, name in FAULT_NAMES.items() if bits & bit]
+    return flag_names(bits, FAULT_NAMES)
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ A working 1122 on the InterfaceKit's 10-bit input is never bit-identical for lon
 driven: its noise alone (0.25 A rms in the sim, about 3 ADC steps of 0.076 A) changes the ratio
 from one 8 ms reading to the next. A frozen ratio while the applied voltage or the motor speed
 changes markedly -- each of which moves the true current by amps (main: 1 V = 5.6 A at R = 0.177 ohm,
-20 rad/s = 5.5 A through K_e = 0.0491) -- means a dead sensor, amplifier or cable (kite_sim's
+20 rad/s = 5.5 A through K_e = 0.0491) -- means a dead sensor, amplifier or cable (the simulator's
 `stuck_main_current` fault). A reading at the sensor's rail is excluded: a saturated 1122 is frozen by
 nature and is the over-current trip's business.
 """

@@ -18,15 +18,13 @@ import numpy as np  # noqa: E402
 
 from kite_control.bag.decode import Decoder, columns, decoded  # noqa: E402
 from kite_control.bag.mcap_reader import BagReader  # noqa: E402
+from kite_model.contract import FAULT_NAMES, MODE_NAMES, PHASE_REEL_IN, PHASE_REEL_OUT  # noqa: E402
 
-MODE_NAMES = {0: 'STOP', 1: 'LAUNCH', 2: 'DEPLOY', 3: 'RETRIEVE', 4: 'AUTO', 5: 'ADAPTIVE', 6: 'FAULT'}
-PHASE_NAMES = {1: 'REEL_OUT', 2: 'REEL_IN'}
+PHASE_NAMES = {PHASE_REEL_OUT: 'REEL_OUT', PHASE_REEL_IN: 'REEL_IN'}
 MODE_COLOURS = {'STOP': '#dddddd', 'LAUNCH': '#ffd27f', 'DEPLOY': '#a6dba0', 'RETRIEVE': '#9ecae1',
                 'REEL_OUT': '#a6dba0', 'REEL_IN': '#9ecae1', 'AUTO': '#c2a5cf', 'ADAPTIVE': '#c2a5cf',
                 'FAULT': '#f4a582'}
-DRIVER_FAULTS = {1: 'COMMAND_STALE', 2: 'ESTOP', 4: 'MAIN_OVERCURRENT', 8: 'STORAGE_OVERSPEED',
-                 16: 'UNDERVOLTAGE', 32: 'ENCODER_STALE', 64: 'SENSOR_RANGE', 128: 'DEVICE_DETACHED',
-                 256: 'NOT_ARMED'}
+DRIVER_FAULTS = FAULT_NAMES
 STATE_FIELDS = ['main_applied_voltage_v', 'storage_applied_voltage_v', 'main_current_a', 'storage_current_a',
                 'mech_power_w', 'elec_power_generated_w', 'cable_length_m', 'cable_speed_mps', 'tension_n',
                 'battery_voltage_v', 'mech_energy_j', 'elec_energy_generated_j']

@@ -7,16 +7,14 @@ from typing import Tuple
 import numpy as np
 
 from kite_control.bag import identify, test_sequence
+from kite_model.phidgets import current_from_1122_ratio, motor_angle_from_counts
+from kite_model.rc_pulse import pulse_from_voltage
 
-COUNT_RAD = 2 * np.pi / 4096
+COUNT_RAD = motor_angle_from_counts(1)
 
 
 def _pulse(volts: float, battery_v: float) -> float:
-    try:
-        from kite_winch_driver.conversions import pulse_from_voltage
-        return pulse_from_voltage(volts, battery_v, 1000.0, 2000.0)[0]
-    except ImportError:  # Figure 10.17: 1500 us neutral, +-500 us = +-battery voltage
-        return 1500.0 + 500.0 * max(-1.0, min(1.0, volts / battery_v))
+    return pulse_from_voltage(volts, battery_v, 1000.0, 2000.0)[0]
 
 
 def run_sequence_in_sim(scenario: str = 'baseline', dt_s: float = 0.004,
@@ -40,7 +38,7 @@ def run_sequence_in_sim(scenario: str = 'baseline', dt_s: float = 0.004,
         a = plant.analog()
         truth = plant.truth()
         t_an.append(plant.t)
-        cur.append(a.main_current_ratio / 0.0132 - 37.8787)  # Phidget 1122 DC conversion
+        cur.append(current_from_1122_ratio(a.main_current_ratio))
         t_tr.append(plant.t)
         volts.append(truth.main_voltage_v)
         # the cable's pull on the capstan other than the main motor: tension plus the storage drive
@@ -53,10 +51,10 @@ def run_sequence_in_sim(scenario: str = 'baseline', dt_s: float = 0.004,
 
 def storage_force_per_a() -> float:
     """N of cable pull per A of storage current: k_s K_t,s with k_s = pulley ratio / drum radius."""
-    from kite_sim.winch_params import THESIS_WINCH as W
+    from kite_model.winch import THESIS_WINCH as W
     return W.storage_pulley_ratio / W.drum_radius_empty_m * W.storage.k_t_nm_per_a
 
 
 def _k() -> float:
-    from kite_sim.winch_params import THESIS_WINCH
+    from kite_model.winch import THESIS_WINCH
     return THESIS_WINCH.k

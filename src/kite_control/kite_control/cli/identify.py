@@ -33,7 +33,7 @@ def add_identify_arguments(parser) -> None:
 
 
 def _winch_ratio(args) -> float:
-    from kite_sim.winch_params import THESIS_WINCH
+    from kite_model.winch import THESIS_WINCH
     gr = args.gear_ratio or THESIS_WINCH.gear_ratio
     cr = args.capstan_radius_m or THESIS_WINCH.capstan_radius_m
     if gr <= 0 or cr <= 0:

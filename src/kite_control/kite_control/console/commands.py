@@ -9,9 +9,10 @@ import json
 from dataclasses import dataclass, field
 from typing import Any, Dict, Optional, Tuple
 
+from kite_model.contract import MODE_FAULT, MODE_NAMES, MODE_STOP  # noqa: F401 (MODE_STOP: for the console node)
+
 # ControllerStatus MODE_* the page may ask for (FAULT is entered by the controller, never asked for).
-REQUESTABLE_MODES = {0: 'STOP', 1: 'LAUNCH', 2: 'DEPLOY', 3: 'RETRIEVE', 4: 'AUTO', 5: 'ADAPTIVE'}
-MODE_STOP = 0
+REQUESTABLE_MODES = {m: n for m, n in MODE_NAMES.items() if m != MODE_FAULT}
 
 # cmd -> (target shown in the log, whether it still works in replay)
 KNOWN = {

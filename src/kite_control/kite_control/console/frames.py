@@ -8,13 +8,17 @@ from __future__ import annotations
 import math
 from typing import Any, Dict, List
 
-MODE_NAMES = {0: 'STOP', 1: 'LAUNCH', 2: 'DEPLOY', 3: 'RETRIEVE', 4: 'AUTO', 5: 'ADAPTIVE', 6: 'FAULT'}
-PHASE_NAMES = {0: '', 1: 'REEL-OUT', 2: 'REEL-IN'}
+from kite_model import contract as C
+from kite_model.contract import MODE_NAMES
+
+PHASE_NAMES = {C.PHASE_NONE: '', C.PHASE_REEL_OUT: 'REEL-OUT', C.PHASE_REEL_IN: 'REEL-IN'}
 # ControllerStatus LIMIT_* bits, as the operator reads them.
-LIMIT_NAMES = {
-    1: 'cable at minimum length', 2: 'cable at maximum length', 4: 'main current at peak limit',
-    8: 'main current at continuous limit', 16: 'tension low', 32: 'voltage demand clipped',
-    64: 'winch state stale', 128: 'autopilot link lost', 256: 'driver fault',
+LIMIT_TEXT = {
+    C.LIMIT_CABLE_MIN: 'cable at minimum length', C.LIMIT_CABLE_MAX: 'cable at maximum length',
+    C.LIMIT_CURRENT_PEAK: 'main current at peak limit', C.LIMIT_CURRENT_CONT: 'main current at continuous limit',
+    C.LIMIT_TENSION_LOW: 'tension low', C.LIMIT_VOLTAGE: 'voltage demand clipped',
+    C.LIMIT_STALE_ESTIMATE: 'winch state stale', C.LIMIT_LINK_LOST: 'autopilot link lost',
+    C.LIMIT_DRIVER_FAULT: 'driver fault', C.LIMIT_CABLE_BREAK: 'cable break', C.LIMIT_STALL: 'glider stall',
 }
 LEVEL_NAMES = {0: 'ok', 1: 'warn', 2: 'error', 3: 'stale'}
 
@@ -67,7 +71,7 @@ def cycle_frame(c) -> Dict[str, Any]:
 
 
 def limit_names(flags: int) -> List[str]:
-    return [text for bit, text in LIMIT_NAMES.items() if flags & bit]
+    return C.flag_names(flags, LIMIT_TEXT)
 
 
 def controller_frame(m) -> Dict[str, Any]:

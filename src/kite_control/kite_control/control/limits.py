@@ -22,19 +22,20 @@ from dataclasses import dataclass
 from typing import Optional, Tuple
 
 from kite_control.control.settings import ControllerSettings
+from kite_model.contract import (  # noqa: F401 (the flags, for the callers of this module)
+    LIMIT_CABLE_BREAK,
+    LIMIT_CABLE_MAX,
+    LIMIT_CABLE_MIN,
+    LIMIT_CURRENT_CONT,
+    LIMIT_CURRENT_PEAK,
+    LIMIT_DRIVER_FAULT,
+    LIMIT_LINK_LOST,
+    LIMIT_STALE_ESTIMATE,
+    LIMIT_STALL,
+    LIMIT_TENSION_LOW,
+    LIMIT_VOLTAGE,
+)
 
-LIMIT_CABLE_MIN = 1
-LIMIT_CABLE_MAX = 2
-LIMIT_CURRENT_PEAK = 4
-LIMIT_CURRENT_CONT = 8
-LIMIT_TENSION_LOW = 16
-LIMIT_VOLTAGE = 32
-LIMIT_STALE_ESTIMATE = 64
-LIMIT_LINK_LOST = 128
-LIMIT_DRIVER_FAULT = 256
-# beyond ControllerStatus.msg's constants (limit_flags is uint32): the detections of supervision.py
-LIMIT_CABLE_BREAK = 512
-LIMIT_STALL = 1024
 GUARD_RATE_WINDOW_S = 0.05   # the raw back emf's rate: over this long (+-0.1 V noise: +-4 V/s)
 GUARD_STEP_V = 1.0           # an applied voltage step larger than this: the reading's emf uses the voltage before it
 

@@ -26,17 +26,25 @@ from kite_control.control.spoiler import SpoilerLaw
 from kite_control.control.stop_ramp import stop_voltages
 from kite_control.control.supervision import Supervision
 from kite_control.estimation.base import StateEstimate
+from kite_model.contract import (  # noqa: F401 (MODE_NAMES: the modes' names for the callers of this module)
+    FAULT_COMMAND_STALE,
+    FAULT_NOT_ARMED,
+    MODE_ADAPTIVE,
+    MODE_AUTO,
+    MODE_DEPLOY,
+    MODE_FAULT,
+    MODE_LAUNCH,
+    MODE_NAMES,
+    MODE_RETRIEVE,
+    MODE_STOP,
+)
 
-# ControllerStatus MODE_* (kite_interfaces/msg/ControllerStatus.msg)
-MODE_STOP, MODE_LAUNCH, MODE_DEPLOY, MODE_RETRIEVE, MODE_AUTO, MODE_ADAPTIVE, MODE_FAULT = range(7)
-MODE_NAMES = {MODE_STOP: 'STOP', MODE_LAUNCH: 'LAUNCH', MODE_DEPLOY: 'DEPLOY', MODE_RETRIEVE: 'RETRIEVE',
-              MODE_AUTO: 'AUTO', MODE_ADAPTIVE: 'ADAPTIVE', MODE_FAULT: 'FAULT'}
 FLYING_MODES = (MODE_DEPLOY, MODE_RETRIEVE, MODE_AUTO, MODE_ADAPTIVE)
 CYCLING_MODES = (MODE_AUTO, MODE_ADAPTIVE)
 
 # WinchSensors FAULT_* bits that are not faults for the controller: the watchdog latch and the
 # not-armed hold are cleared by the controller itself (WinchCommand.arm).
-DRIVER_SELF_CLEARING = 1 | 256
+DRIVER_SELF_CLEARING = FAULT_COMMAND_STALE | FAULT_NOT_ARMED
 GUARD_MIN_CHANGE_V = 0.05   # the fast current guard sends a command between ticks only for a real change
 ARM_WINDOW_S = 0.25
 

@@ -1,9 +1,7 @@
 """AUTO (thesis Chapter 6, Figures 6.1 and 6.4): a relay on cable length and a pitch schedule."""
 from __future__ import annotations
 
-PHASE_NONE = 0
-PHASE_REEL_OUT = 1
-PHASE_REEL_IN = 2
+from kite_model.contract import PHASE_NONE, PHASE_REEL_IN, PHASE_REEL_OUT  # noqa: F401 (re-exported)
 
 
 class LengthRelay:

@@ -9,7 +9,7 @@ from kite_common.params import check, find
 from kite_control.estimation.base import Estimator, SensorSample, StateEstimate
 from kite_control.estimation.kalman import KALMAN_SPECS, KalmanEstimator
 from kite_control.estimation.lag_estimator import LAG_SPECS, LagEstimator
-from kite_sim.winch_params import THESIS_WINCH, WinchParams
+from kite_model.winch import THESIS_WINCH, WinchParams
 
 KINDS = {'lag': (LagEstimator, LAG_SPECS), 'kalman': (KalmanEstimator, KALMAN_SPECS)}
 

@@ -28,7 +28,8 @@ from kite_control.estimation.base import SensorSample, StateEstimate
 from kite_control.estimation.energy import EnergyMeter, elec_power_generated_w, mech_power_w
 from kite_control.estimation.lag_filter import LagFilter
 from kite_control.estimation.winch_model import ShaftModel, motor_angle_rad
-from kite_sim.winch_params import COUNTS_PER_REV, THESIS_WINCH, WinchParams
+from kite_model.phidgets import COUNTS_PER_REV
+from kite_model.winch import THESIS_WINCH, WinchParams
 
 COUNT_RAD = 2.0 * math.pi / COUNTS_PER_REV
 

@@ -12,7 +12,7 @@ from kite_control.estimation.base import SensorSample, StateEstimate
 from kite_control.estimation.energy import EnergyMeter, elec_power_generated_w, mech_power_w
 from kite_control.estimation.lag_filter import LagDifferentiator, LagFilter
 from kite_control.estimation.winch_model import ShaftModel, cable_length_m
-from kite_sim.winch_params import THESIS_WINCH, WinchParams
+from kite_model.winch import THESIS_WINCH, WinchParams
 
 # The thesis gives the structure, not the values; these smooth the sim's sensor noise at 125 Hz.
 LAG_SPECS = [

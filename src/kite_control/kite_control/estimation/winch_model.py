@@ -9,11 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from kite_sim.winch_params import COUNTS_PER_REV, WinchParams
-
 # the driver's conversions are the one source of truth for counts -> angle and metres
-from kite_winch_driver.conversions import cable_length_from_counts
-from kite_winch_driver.conversions import motor_angle_from_counts as motor_angle_rad  # noqa: F401 (re-export)
+from kite_model.phidgets import COUNTS_PER_REV, cable_length_from_counts
+from kite_model.phidgets import motor_angle_from_counts as motor_angle_rad  # noqa: F401 (re-export)
+from kite_model.winch import WinchParams
 
 
 def cable_length_m(counts: int, winch: WinchParams) -> float:

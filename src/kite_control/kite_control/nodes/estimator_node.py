@@ -30,7 +30,7 @@ from kite_common.timeutil import stamp_to_s
 from kite_control.estimation import KALMAN_SPECS, LAG_SPECS, make_estimator
 from kite_control.estimation.base import SensorSample, StateEstimate
 from kite_interfaces.msg import WinchSensors, WinchState
-from kite_sim.winch_params import THESIS_WINCH, WinchParams
+from kite_model.winch import THESIS_WINCH, WinchParams
 
 _M = THESIS_WINCH.main
 WINCH_SPECS = [

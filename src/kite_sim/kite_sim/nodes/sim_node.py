@@ -32,6 +32,7 @@ from kite_common.qos import STREAM
 from kite_common.realtime import request_realtime
 from kite_interfaces.msg import HwAnalog, HwEncoder, HwServo, SimTruth
 from kite_interfaces.srv import SimFault
+from kite_model.contract import SIM_FAULTS
 from kite_sim.mavlink_emulator import EmulatorSettings, MavlinkEmulator
 from kite_sim.nodes.step_schedule import StepSchedule
 from kite_sim.nodes.truth_msg import fill_truth
@@ -72,19 +73,7 @@ NEUTRAL_TOLERANCE_US = 0.5   # a main pulse further than this from 1500 us is a 
 HELD_REPORT_PERIOD_S = 0.1   # position reports while the airborne start is held
 
 # SimFault.srv FAULT_* bit -> kite_sim.plant.Plant.inject_fault name
-FAULT_NAMES = {
-    SimFault.Request.FAULT_ENCODER_DROPOUT: 'encoder_dropout',
-    SimFault.Request.FAULT_STUCK_MAIN_CURRENT: 'stuck_main_current',
-    SimFault.Request.FAULT_BATTERY_SAG: 'battery_sag',
-    SimFault.Request.FAULT_LINK_LOSS: 'link_loss',
-    SimFault.Request.FAULT_GUST: 'gust',
-    SimFault.Request.FAULT_CABLE_BREAK: 'cable_break',
-    SimFault.Request.FAULT_STALL: 'stall',
-    SimFault.Request.FAULT_STORAGE_OVERSPEED: 'storage_overspeed',
-    SimFault.Request.FAULT_DRUM_JAM: 'drum_jam',
-    SimFault.Request.FAULT_SENSOR_WIRE: 'sensor_wire',
-    SimFault.Request.FAULT_ANALOG_DETACH: 'analog_detach',
-}
+FAULT_NAMES = {bit: name for name, bit in SIM_FAULTS.items()}
 
 
 def _load_plant(scenario: str, overrides, airborne: bool, home):

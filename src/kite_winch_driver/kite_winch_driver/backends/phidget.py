@@ -20,8 +20,8 @@ from types import SimpleNamespace
 from typing import Any, Callable, Dict, List, Mapping, Optional
 
 from kite_common.params import ParamSpec
+from kite_model.rc_pulse import NEUTRAL_US
 from kite_winch_driver.backends.base import Backend, BackendError, SensorSink
-from kite_winch_driver.conversions import NEUTRAL_US
 
 EPHIDGET_TIMEOUT = 3
 EPHIDGET_NOTATTACHED = 52

@@ -1,4 +1,4 @@
-"""The sim backend: the driver on kite_sim's hardware seam topics instead of the Phidgets.
+"""The sim backend: the driver on the simulator's hardware seam topics instead of the Phidgets.
 
 In: /hw/encoder (HwEncoder, one per encoder event) and /hw/analog (HwAnalog, the InterfaceKit's
 raw readings); out: /hw/servo (HwServo) at every servo frame. The raw values go through the same
@@ -17,8 +17,8 @@ from rclpy.duration import Duration
 from kite_common.params import ParamSpec
 from kite_common.qos import STREAM
 from kite_interfaces.msg import HwAnalog, HwEncoder, HwServo
+from kite_model.rc_pulse import NEUTRAL_US
 from kite_winch_driver.backends.base import Backend, BackendError, SensorSink
-from kite_winch_driver.conversions import NEUTRAL_US
 
 
 class SimBackend(Backend):

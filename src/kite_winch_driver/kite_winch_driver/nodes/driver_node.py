@@ -24,8 +24,8 @@ from kite_common.qos import STREAM
 from kite_common.realtime import request_realtime
 from kite_interfaces.msg import WinchCommand, WinchSensors
 from kite_interfaces.srv import EStop
+from kite_model.phidgets import motor_angle_from_counts
 from kite_winch_driver.backends.base import BackendError, available, load_backend
-from kite_winch_driver.conversions import motor_angle_from_counts
 from kite_winch_driver.core import DriverCore
 from kite_winch_driver.driver_params import DRIVER_PARAMS, safety_settings
 from kite_winch_driver.safety import FAULT_NAMES, Outputs, Readings, fault_names

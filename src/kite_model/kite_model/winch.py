@@ -1,4 +1,5 @@
-"""The winch's physical parameters, with their thesis sources: one place for every package.
+"""The winch's physical parameters, with their thesis sources: one place for every package (the driver,
+estimator and controller read them as the `winch.*` parameters, kite_model.winch_params).
 
 Main drive (thesis Table 5.2, 6.3, Chapter 9). The thesis swaps K_e and K_t between Table 5.2
 (K_e 0.0443) and eq 9.4-9.5 (0.0491); we take K_e = K_t = 0.0491 (SI: V*s/rad == N*m/A), the value
@@ -10,7 +11,6 @@ from dataclasses import dataclass, replace
 
 # Gear ratio presets GR (motor revs per capstan rev): chain 48/14, belt 60/18, second field day 2:1.
 GEAR_PRESETS = {'chain': 48.0 / 14.0, 'belt': 60.0 / 18.0, 'direct2': 2.0}
-COUNTS_PER_REV = 4096  # 1024-cycle quadrature encoder on the main motor shaft (thesis 8.7)
 
 
 @dataclass(frozen=True)
