@@ -5,8 +5,8 @@ type is refused with a message naming the parameter, the value and what is allow
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Optional, Sequence
+from dataclasses import MISSING, dataclass, field, fields, is_dataclass
+from typing import Any, List, Mapping, Optional, Sequence
 
 
 @dataclass(frozen=True)
@@ -54,3 +54,42 @@ def check(spec: ParamSpec, value: Any) -> Optional[str]:
 
 def find(specs: Sequence[ParamSpec], name: str) -> Optional[ParamSpec]:
     return next((s for s in specs if s.name == name), None)
+
+
+def setting(default: Any, description: str, lo: Optional[float] = None, hi: Optional[float] = None,
+            choices: Optional[Sequence[str]] = None, read_only: bool = False):
+    """A settings-dataclass field that is also a parameter: its ParamSpec comes from specs_from_dataclass."""
+    return field(default=default, metadata={'description': description, 'min': lo, 'max': hi,
+                                            'choices': choices, 'read_only': read_only})
+
+
+def specs_from_dataclass(cls, prefix: str = '') -> List[ParamSpec]:
+    """The ParamSpecs of a settings dataclass, named as its fields; a field holding a nested settings
+    dataclass gives its own fields under 'field.' (the nested parameter YAML of ros2_controllers)."""
+    specs = []
+    for f in fields(cls):
+        if f.default is MISSING and f.default_factory is not MISSING and is_dataclass(_field_default(f)):
+            specs += specs_from_dataclass(_field_default(f).__class__, f'{prefix}{f.name}.')
+            continue
+        md = f.metadata
+        specs.append(ParamSpec(prefix + f.name, f.default, md.get('description', ''), md.get('min'), md.get('max'),
+                               md.get('choices'), bool(md.get('read_only', False))))
+    return specs
+
+
+def dataclass_from_values(cls, values: Mapping[str, Any], prefix: str = ''):
+    """An instance of a settings dataclass from parameter values named as specs_from_dataclass names them
+    (missing names keep their defaults)."""
+    kwargs = {}
+    for f in fields(cls):
+        default = _field_default(f)
+        if is_dataclass(default) and f.default is MISSING:
+            kwargs[f.name] = dataclass_from_values(default.__class__, values, f'{prefix}{f.name}.')
+        elif prefix + f.name in values:
+            v = values[prefix + f.name]
+            kwargs[f.name] = float(v) if isinstance(default, float) and isinstance(v, int) else v
+    return cls(**kwargs)
+
+
+def _field_default(f):
+    return f.default_factory() if f.default is MISSING else f.default
