@@ -26,6 +26,14 @@ def terminal_voltage(b: BatteryParams, discharge_current_a: float, sag_v: float 
     return v if v > b.min_v else b.min_v
 
 
+def terminal_voltage_quasi_static(b: BatteryParams, sag_v: float, dm: float, em: float, rm: float, ds: float,
+                                  es: float, rs: float) -> float:
+    """V_b = (E - sag) - R_b (dm i_m + ds i_s) with the quasi-static currents i = (d V_b - e) / R of the main
+    and storage drives (duty d, back emf e, resistance R): linear in V_b. Not floored."""
+    e, rb = b.ocv_v - sag_v, b.resistance_ohm
+    return (e + rb * (dm * em / rm + ds * es / rs)) / (1.0 + rb * (dm * dm / rm + ds * ds / rs))
+
+
 def terminal_voltage_for_power(b: BatteryParams, power_w: float, sag_v: float = 0.0) -> float:
     """Terminal voltage when the load draws power P (ideal PWM converters): V_b^2 - E V_b + R_b P = 0."""
     e = b.ocv_v - sag_v

@@ -55,6 +55,31 @@ def rotation_matrix(qw: float, qx: float, qy: float, qz: float):
             2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy))
 
 
+def body_from_ned(rot, n: float, e: float, d: float):
+    """A NED vector in body axes: R^T v, R = rotation_matrix(...)."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
+    return r00 * n + r10 * e + r20 * d, r01 * n + r11 * e + r21 * d, r02 * n + r12 * e + r22 * d
+
+
+def ned_from_body(rot, x: float, y: float, z: float):
+    """A body-axes vector in NED: R v."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rot
+    return r00 * x + r01 * y + r02 * z, r10 * x + r11 * y + r12 * z, r20 * x + r21 * y + r22 * z
+
+
+def ground_derivatives(it: InertiaTerms, qw: float, qx: float, qy: float, qz: float, q: float, my: float):
+    """(p_dot, q_dot, r_dot) and q_dot of a glider resting on the ground: it can only pitch (eq 3.14-3.15
+    with p = r = 0 held by the ground)."""
+    return 0.0, my * it.inv_jy, 0.0, 0.5 * (-qy * q), 0.5 * (-qz * q), 0.5 * (qw * q), 0.5 * (qx * q)
+
+
+def euler_from_rotation(rot):
+    """(roll, pitch, yaw) in rad, ZYX convention, of a rotation_matrix(...)."""
+    r00, r10, r20, r21, r22 = rot[0], rot[3], rot[6], rot[7], rot[8]
+    s = -r20
+    return math.atan2(r21, r22), math.asin(s if -1.0 < s < 1.0 else (1.0 if s >= 1.0 else -1.0)), math.atan2(r10, r00)
+
+
 def euler_from_quaternion(qw: float, qx: float, qy: float, qz: float):
     """(roll, pitch, yaw) in rad, ZYX convention."""
     roll = math.atan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))

@@ -9,6 +9,7 @@ Gaussian noise (the thesis found the measurements noisy, 8.8) and quantisation t
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import List, NamedTuple, Optional
 
@@ -58,6 +59,17 @@ class Encoder:
         self.reported, self.last_event_s = pos, t_s
         self.pending.append(ev)
         return ev
+
+    def sample_step(self, t0_s: float, s0_m: float, t1_s: float, s1_m: float, rad_per_m: float) -> None:
+        """Sample on the 8 ms grid within a step that paid the cable out from s0 to s1 (linear between);
+        the motor angle is rad_per_m * s."""
+        iv = self.interval_s
+        n = math.floor(t0_s / iv + 1e-9) + 1
+        while n * iv <= t1_s + 1e-9:
+            tg = n * iv
+            a = (tg - t0_s) / (t1_s - t0_s)
+            self.sample(tg, rad_per_m * (s0_m + a * (s1_m - s0_m)))
+            n += 1
 
     def take(self) -> List[EncoderEvent]:
         out, self.pending = self.pending, []

@@ -13,7 +13,7 @@ TAUT, SLACK, DETACHED = 'taut', 'slack', 'detached'
 
 def system_mass(glider_mass_kg: float, cable_kg_per_m: float, length_m: float) -> float:
     """Glider mass plus the lumped cable mass (eq 3.29)."""
-    return glider_mass_kg + cable_kg_per_m * max(length_m, 0.0)
+    return glider_mass_kg + cable_kg_per_m * length_m
 
 
 def jerk_speed(m_kg: float, glider_speed: float, winch_mass_kg: float, winch_speed: float) -> float:

@@ -4,18 +4,15 @@ It publishes what the Phidgets would report (/hw/encoder, /hw/analog), takes the
 (/hw/servo), speaks MAVLink 2 as the MP2028 (kite_sim.mavlink_emulator), publishes /sim/truth and
 offers /sim/inject_fault and /sim/reset. All physics is in kite_sim.plant; this is wiring.
 """
-# No `from __future__ import annotations`: rclpy passes TimerInfo only to a callback whose
-# parameter is annotated with the class itself, not its name as a string.
+# No `from __future__ import annotations`: rclpy passes TimerInfo only to a parameter annotated with the class.
 import gc
 import math
-import os
 import signal
 import sys
 import time
 from typing import Optional
 
 import rclpy
-from pymavlink import mavutil
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental.events_executor import EventsExecutor
@@ -29,13 +26,13 @@ from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from kite_common.node_params import ParamTable
 from kite_common.params import ParamSpec
 from kite_common.qos import STREAM
-from kite_common.realtime import request_realtime
 from kite_interfaces.msg import HwAnalog, HwEncoder, HwServo, SimTruth
 from kite_interfaces.srv import SimFault
-from kite_model.contract import SIM_FAULTS
-from kite_sim.mavlink_emulator import EmulatorSettings, MavlinkEmulator
+from kite_sim.nodes import autopilot_link, fault_service
+from kite_sim.nodes.hw_messages import analog_msg, encoder_msg, position_msg
+from kite_sim.nodes.scheduling import ask_cpu
 from kite_sim.nodes.step_schedule import StepSchedule
-from kite_sim.nodes.truth_msg import fill_truth
+from kite_sim.nodes.truth_msg import fill_truth, set_received_pulses
 from kite_sim.sabertooth import check_pulse
 
 SPECS = [
@@ -72,9 +69,6 @@ SPECS = [
 NEUTRAL_TOLERANCE_US = 0.5   # a main pulse further than this from 1500 us is a drive command
 HELD_REPORT_PERIOD_S = 0.1   # position reports while the airborne start is held
 
-# SimFault.srv FAULT_* bit -> kite_sim.plant.Plant.inject_fault name
-FAULT_NAMES = {bit: name for name, bit in SIM_FAULTS.items()}
-
 
 def _load_plant(scenario: str, overrides, airborne: bool, home):
     from kite_sim.plant import Plant
@@ -91,7 +85,7 @@ class SimNode(Node):
     def __init__(self):
         super().__init__('sim')
         self.p = ParamTable(self, SPECS, on_change=self._on_params)
-        self.scheduling = self._ask_cpu(self.p['realtime_priority'], self.p['nice'])
+        self.scheduling = ask_cpu(self.get_logger(), self.p['realtime_priority'], self.p['nice'])
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.plant = None
         self.load_error = ''
@@ -114,8 +108,7 @@ class SimNode(Node):
         self.create_service(SimFault, '/sim/inject_fault', self._on_fault)
         self.create_service(Trigger, '/sim/reset', self._on_reset)
 
-        self._link = mavutil.mavlink_connection(self.p['mavlink_url'], source_system=1, source_component=1)
-        self.emulator = MavlinkEmulator(None, self._link, time.monotonic, self._emulator_settings())
+        self.emulator = autopilot_link.open_emulator(self.p)
         self._restart_plant()
 
         self._make_timers()
@@ -124,33 +117,6 @@ class SimNode(Node):
                                f"MAVLink on {self.p['mavlink_url']}")
 
     # ---- set-up ----------------------------------------------------------------------------
-    def _ask_cpu(self, rt_priority: int, nice: int) -> str:
-        """Scheduling for this process's threads: the stepping one, the executor's and the DDS receive threads.
-
-        On a busy machine a normal thread wakes up to 10 ms late (docs/perf/sim_node.md); SCHED_FIFO makes
-        the 100 Hz step preempt batch work. The DDS threads too: with them at normal scheduling a soak under
-        load got no servo frame for 0.22 s, the Sabertooth model's R/C failsafe stopped the drive at 2.2 m/s
-        and the braking current tripped the driver (docs/reliability.md, soak, third round), a starvation the
-        real Sabertooth, fed by the servo controller's hardware, does not have. The node uses ~15 % of a core,
-        and the kernel's real-time throttling (sched_rt_runtime_us) bounds what a runaway loop could take."""
-        log = self.get_logger()
-        if rt_priority > 0:
-            got = request_realtime(rt_priority, all_threads=True)
-            if 'refused' not in got:
-                return got
-            log.warning(f'realtime_priority {rt_priority}: {got}; trying nice {nice}')
-
-        try:
-            os.setpriority(os.PRIO_PROCESS, 0, nice)
-        except OSError as exc:
-            log.warning(f'nice {nice} refused ({exc.strerror}): normal scheduling')
-        return f'nice {os.getpriority(os.PRIO_PROCESS, 0)}'
-
-    def _emulator_settings(self) -> EmulatorSettings:
-        return EmulatorSettings(telemetry_rate_hz=self.p['telemetry_rate_hz'], home_lat_deg=self.p['home_lat_deg'],
-                                home_lon_deg=self.p['home_lon_deg'], home_alt_m=self.p['home_alt_m'],
-                                release_servo=self.p['release_servo'], spoiler_actuator=self.p['spoiler_actuator'])
-
     def _restart_plant(self) -> str:
         """(Re)load the scenario; on failure keep what runs now and say why."""
         try:
@@ -161,11 +127,7 @@ class SimNode(Node):
             self.get_logger().error(f'cannot load {self.load_error}')
             return self.load_error
         self.plant, self.load_error, self._faults = plant, '', 0
-        # airborne start: before the controller's first command the driver holds neutral (0 V), and the
-        # glider's start-up pull would drive the regenerative Sabertooth past the driver's peak current.
-        # A locked winch alone is not enough (measured, thesis-6.4c): on a fixed tether the glider
-        # porpoises (10-930 N) at 20 deg, or dives slack at the STOP pitch and snaps the drum to 4 m/s on
-        # release. So the flight waits, at its airborne start, for the controller's first drive pulse.
+        # airborne start: the flight waits for the controller's first drive pulse (why: docs/sim.md, start_airborne)
         self._winch_held = bool(self.p['start_airborne'] or plant.scenario.raw['sim']['start'] == 'airborne')
         self._encoder_seen = False
         plant.lock_winch(self._winch_held)
@@ -177,8 +139,7 @@ class SimNode(Node):
         return ''
 
     def _make_timers(self) -> None:
-        # the rates are read-only: timers made once. (Never name an attribute self._timers: rclpy's Node
-        # keeps its own timer list under that name, and replacing it silently stops the node's other timers.)
+        # rates are read-only: timers made once (not self._timers: rclpy's Node keeps its own list under that name)
         self.schedule = StepSchedule(self.p['step_period_s'], self.p['late_threshold_s'])
         self._step_timers = [
             self.create_timer(self.p['step_period_s'], self._on_step, clock=self._steady),
@@ -189,12 +150,7 @@ class SimNode(Node):
     def _on_params(self, changed) -> None:
         if 'late_threshold_s' in changed:
             self.schedule.late_threshold_s = changed['late_threshold_s']  # applies to steps from now on
-        if 'telemetry_rate_hz' in changed:
-            self.emulator.set_telemetry_rate(changed['telemetry_rate_hz'])
-        if 'release_servo' in changed:
-            self.emulator.settings.release_servo = changed['release_servo']
-        if 'spoiler_actuator' in changed:
-            self.emulator.settings.spoiler_actuator = changed['spoiler_actuator']
+        autopilot_link.apply_params(self.emulator, changed)
 
     # ---- the real-time step ------------------------------------------------------------------
     def _on_step(self, info: TimerInfo) -> None:
@@ -255,9 +211,8 @@ class SimNode(Node):
         enc = self.plant.encoder
         if enc.dropout:
             return
-        self.pub_encoder.publish(HwEncoder(header=self._header(), position=int(enc.reported), position_change=0,
-                                           time_change_ms=float(HELD_REPORT_PERIOD_S * 1000.0),
-                                           event_time_s=float(self.plant.t)))   # the (held) device time
+        self.pub_encoder.publish(position_msg(self._header(), enc.reported, HELD_REPORT_PERIOD_S,
+                                              self.plant.t))   # the (held) device time
 
     def _header(self) -> Header:
         return Header(stamp=self.get_clock().now().to_msg(), frame_id='winch')
@@ -269,10 +224,7 @@ class SimNode(Node):
         self._encoder_seen = True
         header = self._header()
         for ev in events:
-            self.pub_encoder.publish(HwEncoder(header=header, position=int(ev.position),
-                                               position_change=int(ev.position_change),
-                                               time_change_ms=float(ev.time_change_ms),
-                                               event_time_s=float(ev.event_time_s)))
+            self.pub_encoder.publish(encoder_msg(header, ev))
         self._counts['encoder'] += len(events)
 
     def _on_analog(self) -> None:
@@ -284,9 +236,7 @@ class SimNode(Node):
         if not getattr(self.plant, 'analog_attached', True):
             self._counts['analog_withheld'] += 1
             return
-        self.pub_analog.publish(HwAnalog(header=self._header(), main_current_ratio=float(a.main_current_ratio),
-                                         storage_current_ratio=float(a.storage_current_ratio),
-                                         battery_sensor_v=float(a.battery_sensor_v)))
+        self.pub_analog.publish(analog_msg(self._header(), a))
         self._counts['analog'] += 1
         self._worked('analog', t0)
 
@@ -296,14 +246,7 @@ class SimNode(Node):
         t0 = time.monotonic()
         truth = self.plant.truth()
         msg = fill_truth(SimTruth(header=self._header()), truth)
-        # the pulses as this node last received them, aged in wall time since the message arrived
-        s = self._servo
-        if s is not None:
-            msg.main_pulse_us, msg.storage_pulse_us, msg.pulses_engaged = s.main_pulse_us, s.storage_pulse_us, s.engaged
-            msg.pulse_age_s = time.monotonic() - self._servo_rx_s
-        else:
-            msg.main_pulse_us = msg.storage_pulse_us = msg.pulse_age_s = math.nan  # none received yet
-            msg.pulses_engaged = False
+        set_received_pulses(msg, self._servo, time.monotonic() - self._servo_rx_s)   # as this node got them
         if not hasattr(truth, 'active_faults'):
             msg.active_faults = self._faults
         self.pub_truth.publish(msg)
@@ -327,29 +270,10 @@ class SimNode(Node):
         return int(getattr(self.plant.truth(), 'active_faults', self._faults)) if self.plant else 0
 
     def _on_fault(self, req: SimFault.Request, res: SimFault.Response) -> SimFault.Response:
-        name = FAULT_NAMES.get(req.fault)
-        if self.plant is None:
-            res.success, res.message = False, f'no plant running: {self.load_error}'
-        elif name is None:
-            res.success = False
-            res.message = (f'fault {req.fault} is not one FAULT_* bit: allowed ' +
-                           ', '.join(f'{b} ({n})' for b, n in FAULT_NAMES.items()))
-        elif not (math.isfinite(req.value) and math.isfinite(req.duration_s) and req.duration_s >= 0.0):
-            res.success = False
-            res.message = f'fault {name}: value {req.value} and duration_s {req.duration_s} must be finite, ' \
-                          'duration_s >= 0'
-        else:
-            try:
-                self.plant.inject_fault(name, bool(req.active), float(req.value), float(req.duration_s))
-            except (ValueError, KeyError) as exc:
-                res.success, res.message = False, f'fault {name} refused by the plant: {exc}'
-            else:
-                self._faults = (self._faults | req.fault) if req.active else (self._faults & ~req.fault)
-                verb = 'injected' if req.active else 'cleared'
-                extra = f' (value {req.value:g}, duration {req.duration_s:g} s)' if req.active else ''
-                res.success, res.message = True, f'{name} {verb}{extra}'
-                self.get_logger().warning(f'fault {res.message}')
-                self.diagnostics.publish_now()
+        if fault_service.answer(self.plant, self.load_error, req, res):
+            self._faults = (self._faults | req.fault) if req.active else (self._faults & ~req.fault)
+            self.get_logger().warning(f'fault {res.message}')
+            self.diagnostics.publish_now()
         res.active_faults = self._active_faults()
         return res
 
@@ -371,14 +295,8 @@ class SimNode(Node):
                        'analog_withheld': self._counts['analog_withheld'], 'truth_published': self._counts['truth'],
                        'servo_received': self._counts['servo'], 'servo_refused': self._counts['servo_refused'],
                        'resets': self._counts['resets'], 'winch_held': self._winch_held})
-        c = self.emulator.counters
-        values.update({'scenario': self.p['scenario'], 'mavlink_sent': sum(c.sent.values()),
-                       'mavlink_received': sum(c.received.values()), 'mavlink_bad_data': c.bad_data,
-                       'mavlink_link_lost': self.emulator.link_lost, 'cable_released': self.emulator.released,
-                       'mavlink_refused_setpoints': c.refused_setpoints, 'mavlink_not_for_us': c.not_for_us,
-                       'mavlink_transport_errors': c.transport_errors,
-                       'pitch_setpoint_rad': 'none' if self.emulator.last_setpoint_rad is None
-                       else round(self.emulator.last_setpoint_rad, 4)})
+        values['scenario'] = self.p['scenario']
+        values.update(autopilot_link.diagnostic_values(self.emulator))
         if self.plant is None:
             return ERROR, f'no plant running: {self.load_error}', values
         truth = self.plant.truth()
@@ -399,12 +317,11 @@ class SimNode(Node):
               file=sys.stderr, flush=True)
         print('[sim] longest callbacks: ' + ', '.join(f'{k}={v * 1e3:.2f} ms' for k, v in self._work_max_s.items()),
               file=sys.stderr, flush=True)
-        self._link.close()
+        self.emulator.transport.close()
 
 
 def main(args=None) -> int:
-    """kite_common.main.run_node, but spun by rclpy's events executor: it costs the node less than half
-    the CPU of the default executor and keeps the step schedule far better on a loaded machine
+    """kite_common.main.run_node, but spun by rclpy's events executor, cheaper and steadier under load
     (docs/perf/sim_node.md). Same contract: exit 0 on SIGINT/SIGTERM, before_exit() first.
 
     Signals are ours, not rclpy's: its handler wakes the events executor from inside the signal and

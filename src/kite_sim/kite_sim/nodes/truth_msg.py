@@ -1,4 +1,6 @@
 """kite_sim.plant.Truth -> kite_interfaces/SimTruth, field by field (their names match)."""
+import math
+
 from geometry_msgs.msg import Point, Quaternion, Vector3
 
 from kite_interfaces.msg import SimTruth
@@ -38,4 +40,16 @@ def fill_truth(msg: SimTruth, truth) -> SimTruth:
             setattr(msg, name, bool(value))
         else:  # the integer bit fields
             setattr(msg, name, int(value))
+    return msg
+
+
+def set_received_pulses(msg: SimTruth, servo, age_s: float) -> SimTruth:
+    """The pulses as the node last received them (HwServo or None: none yet), aged age_s in wall time."""
+    if servo is not None:
+        msg.main_pulse_us, msg.storage_pulse_us, msg.pulses_engaged = (servo.main_pulse_us, servo.storage_pulse_us,
+                                                                       servo.engaged)
+        msg.pulse_age_s = age_s
+    else:
+        msg.main_pulse_us = msg.storage_pulse_us = msg.pulse_age_s = math.nan
+        msg.pulses_engaged = False
     return msg
