@@ -26,8 +26,9 @@ def test_no_source_file_or_manifest_names_kite_sim():
     assert hits == []
 
 
-def test_colcon_dependency_graph_leaves_the_simulator_out():
-    out = subprocess.run(['colcon', 'list', '--names-only', '--base-paths', str(ROOT / 'src'),
+def test_colcon_dependency_graph_leaves_the_simulator_out(tmp_path):
+    out = subprocess.run(['colcon', '--log-base', str(tmp_path), 'list', '--names-only', '--base-paths',
+                          str(ROOT / 'src'),
                           '--packages-up-to', 'kite_winch_driver'], capture_output=True, text=True, check=True)
     names = set(out.stdout.split())
     assert 'kite_winch_driver' in names and 'kite_model' in names and 'kite_sim' not in names, names

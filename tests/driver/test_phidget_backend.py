@@ -161,7 +161,7 @@ def test_detach_while_active_drives_neutral_and_raises_the_fault():
     fake.world.unplug(98473)
     out = core.frame()
     assert out.main_pulse_us == 1500.0 and out.faults & S.DEVICE_DETACHED
-    assert any('AdvancedServo 1061 serial 98473' in d for d in core.safety._detached.values())
+    assert any('AdvancedServo 1061 serial 98473' in d for d in core.safety.devices.detached.values())
     ok, msg, _ = core.rearm('test')
     assert not ok and '98473' in msg
     # plugged back: re-set-up by the attach handler (pulse limits, neutral, engaged) and rearmable

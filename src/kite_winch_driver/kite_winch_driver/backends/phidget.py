@@ -189,8 +189,7 @@ class PhidgetBackend(Backend):
             self._sink.on_device(entry.label, False, f'{entry.label} detached')
 
     def _error(self, entry: _Channel, code: int, text: str) -> None:
-        # error events (e.g. a saturated 1122 at launch currents) are kept for diagnostics; the raw reading
-        # itself still arrives and counts as the current at the rail; a reading the library refuses is NaN
+        # kept for diagnostics only: the raw reading still arrives (a saturated 1122 reads its rail)
         self.last_error = f'{entry.label}: error event {code} ({text})'
 
     def _setup_encoder(self, entry: _Channel) -> None:

@@ -17,18 +17,18 @@ from rclpy.lifecycle import State, TransitionCallbackReturn
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import BatteryState, JointState
 
-from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
+from kite_common.diagnostics import ERROR, WARN, Diagnostics
 from kite_common.main import run_node
 from kite_common.node_params import ParamTable
 from kite_common.qos import STREAM
 from kite_common.realtime import request_realtime
 from kite_interfaces.msg import WinchCommand, WinchSensors
 from kite_interfaces.srv import EStop
-from kite_model.phidgets import motor_angle_from_counts
 from kite_winch_driver.backends.base import BackendError, available, load_backend
 from kite_winch_driver.core import DriverCore
 from kite_winch_driver.driver_params import DRIVER_PARAMS, safety_settings
-from kite_winch_driver.safety import FAULT_NAMES, Outputs, Readings, fault_names
+from kite_winch_driver.nodes.driver_messages import JointStates, battery_msg, safety_report, sensors_msg
+from kite_winch_driver.safety import FAULT_NAMES, Outputs, Readings
 
 # Commands: keep only the newest; best effort matches reliable and best-effort publishers alike.
 COMMAND_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -64,6 +64,7 @@ class WinchDriver(LifecycleNode):
         self._last_out = Outputs()
         self._last_encoder_events = -1
         self._last_sensor_pub = 0.0
+        self._joints = JointStates()
         self._device_timers = []   # not self._timers: rclpy's Node keeps its own timer list under that name
         self._watchdog_timer = None
         self.estop_neutral_ms = math.nan   # last e-stop: request callback entered -> neutral frame published
@@ -112,11 +113,10 @@ class WinchDriver(LifecycleNode):
         self.core, self.backend_error = core, ''
         if self._estop_pending:
             core.estop(self._estop_pending)
-        frame_s = settings.frame_s
         # the watchdog timer is reset by every command: it fires only when commands stop (no polling)
-        self._watchdog_timer = self.create_timer(settings.watchdog_s + WATCHDOG_MARGIN_S, self._on_check)
-        self._device_timers = [self.create_timer(frame_s, self._on_frame), self._watchdog_timer,
-                        self.create_timer(self.params['battery_publish_period_s'], self._publish_battery)]
+        self._watchdog_timer = self.create_timer(settings.watchdog_timeout_s + WATCHDOG_MARGIN_S, self._on_check)
+        self._device_timers = [self.create_timer(settings.servo_frame_s, self._on_frame), self._watchdog_timer,
+                               self.create_timer(self.params['battery_publish_period_s'], self._publish_battery)]
         log.info(f"configured with backend '{values['backend']}'")
         return TransitionCallbackReturn.SUCCESS
 
@@ -163,7 +163,7 @@ class WinchDriver(LifecycleNode):
             with self.core.lock:
                 self.core.safety.update_settings(settings)
             if self._watchdog_timer is not None:
-                self._watchdog_timer.timer_period_ns = int((settings.watchdog_s + WATCHDOG_MARGIN_S) * 1e9)
+                self._watchdog_timer.timer_period_ns = int((settings.watchdog_timeout_s + WATCHDOG_MARGIN_S) * 1e9)
                 self._watchdog_timer.reset()
 
     # ---- inputs ---------------------------------------------------------------------------
@@ -246,62 +246,20 @@ class WinchDriver(LifecycleNode):
 
     def _publish_sensors(self, r: Readings, out: Outputs) -> None:
         self._last_sensor_pub = time.monotonic()
-        msg = WinchSensors()
-        msg.header.stamp = self.get_clock().now().to_msg()
-        msg.header.frame_id = 'winch'
-        msg.encoder_count = int(r.encoder_position)
-        msg.encoder_event_time_s = float(r.encoder_event_time_s)
-        msg.encoder_events = int(r.encoder_events) & 0xFFFFFFFF
-        msg.motor_angle_rad = motor_angle_from_counts(r.encoder_position, self.params['counts_per_rev'])
-        msg.main_current_a = float(r.main_current_a)
-        msg.storage_current_a = float(r.storage_current_a)
-        msg.battery_voltage_v = float(r.battery_v)
-        msg.main_sensor_ratio = float(r.main_ratio)
-        msg.storage_sensor_ratio = float(r.storage_ratio)
-        msg.battery_sensor_v = float(r.battery_sensor_v)
-        msg.main_applied_voltage_v = float(out.main_applied_v)
-        msg.storage_applied_voltage_v = float(out.storage_applied_v)
-        msg.main_pulse_us = float(out.main_pulse_us)
-        msg.storage_pulse_us = float(out.storage_pulse_us)
-        msg.fault_flags = int(self.core.safety.faults if self.core is not None else out.faults)
-        self.sensors_pub.publish(msg)
+        faults = self.core.safety.faults if self.core is not None else out.faults
+        self.sensors_pub.publish(sensors_msg(r, out, faults, self.params['winch.counts_per_rev'], self._stamp()))
 
     def _publish_joint(self, r: Readings) -> None:
-        msg = JointState()
-        msg.header.stamp = self.get_clock().now().to_msg()
-        msg.name = [self.params['joint_name']]
-        msg.position = [motor_angle_from_counts(r.encoder_position, self.params['counts_per_rev'])]
-        msg.velocity = [self._motor_speed(r)]
-        msg.effort = [self.params['motor_k_t_nm_per_a'] * r.main_current_a]   # eq 3.25: torque = K_t i
-        self.joint_pub.publish(msg)
-
-    def _motor_speed(self, r: Readings) -> float:
-        """Speed from successive encoder events (a raw difference; the estimator filters)."""
-        prev = getattr(self, '_prev_encoder', None)
-        self._prev_encoder = (r.encoder_position, r.encoder_event_time_s)
-        if prev is None or r.encoder_event_time_s <= prev[1]:
-            return 0.0
-        return (motor_angle_from_counts(r.encoder_position - prev[0], self.params['counts_per_rev'])
-                / (r.encoder_event_time_s - prev[1]))
+        self.joint_pub.publish(self._joints.msg(r, self.params['joint_name'], self.params['winch.counts_per_rev'],
+                                                self.params['winch.k_t_nm_per_a'], self._stamp()))
 
     def _publish_battery(self) -> None:
-        if self.core is None:
-            return
-        v = self.core.safety.readings.battery_v
-        msg = BatteryState()
-        msg.header.stamp = self.get_clock().now().to_msg()
-        msg.voltage = float(v)
-        for field in ('temperature', 'current', 'charge', 'capacity', 'design_capacity', 'percentage'):
-            setattr(msg, field, math.nan)     # not measured (the 1122s measure the motor currents)
-        msg.power_supply_status = BatteryState.POWER_SUPPLY_STATUS_UNKNOWN
-        msg.power_supply_health = (BatteryState.POWER_SUPPLY_HEALTH_GOOD
-                                   if math.isfinite(v) and v >= self.params['battery_min_v']
-                                   else BatteryState.POWER_SUPPLY_HEALTH_UNKNOWN if not math.isfinite(v)
-                                   else BatteryState.POWER_SUPPLY_HEALTH_DEAD)
-        msg.power_supply_technology = BatteryState.POWER_SUPPLY_TECHNOLOGY_VRLA   # sealed lead acid, 24 V
-        msg.present = math.isfinite(v)
-        msg.location = 'winch'
-        self.battery_pub.publish(msg)
+        if self.core is not None:
+            self.battery_pub.publish(battery_msg(self.core.safety.readings.battery_v, self.params['battery_min_v'],
+                                                 self._stamp()))
+
+    def _stamp(self):
+        return self.get_clock().now().to_msg()
 
     def _report(self):
         state = self._state_machine.current_state[1]
@@ -310,22 +268,7 @@ class WinchDriver(LifecycleNode):
         if self.core is None:
             level = ERROR if self.backend_error else WARN
             return level, self.backend_error or f'{state}: no devices open', values
-        s = self.core.safety
-        r, out = s.readings, s.outputs
-        values.update(faults=','.join(fault_names(s.faults)) or 'none', fault_flags=s.faults,
-                      main_pulse_us=f'{out.main_pulse_us:.1f}', storage_pulse_us=f'{out.storage_pulse_us:.1f}',
-                      main_saturated=out.main_saturated, storage_saturated=out.storage_saturated,
-                      battery_v=f'{r.battery_v:.2f}', main_current_a=f'{r.main_current_a:.2f}',
-                      storage_current_a=f'{r.storage_current_a:.2f}', main_rms_current_a=f'{math.sqrt(r.heat_a2):.1f}',
-                      storage_speed_radps=f'{r.storage_speed_radps:.0f}', encoder_events=r.encoder_events,
-                      command_sequence_gaps=s.sequence_gaps, storage_overdrive=s.window.open)
-        if s.faults & ~256:
-            return ERROR, s.cause, values
-        if s.faults:
-            return WARN, s.cause, values
-        if out.main_saturated or out.storage_saturated:
-            return WARN, 'voltage demand saturated at the pulse limits', values
-        return OK, 'outputs following commands', values
+        return safety_report(self.core.safety, values)
 
 
 def main(args=None) -> int:

@@ -1,0 +1,96 @@
+"""The safety's limits: each field is a driver parameter of the same name (kite_common.params.setting).
+
+The driver node declares them with specs_from_dataclass and builds them with dataclass_from_values; the
+`winch` field is the shared `winch.*` block (kite_model.winch_settings), as the controller declares it.
+docs/driver.md has the same table. Plain Python.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+from kite_common.params import setting
+from kite_model.winch import THESIS_WINCH
+from kite_model.winch_settings import WinchSettings
+from kite_winch_driver.conversions import MAIN_LIMITS, STORAGE_LIMITS, ChannelLimits
+
+_STORAGE = THESIS_WINCH.storage
+
+
+@dataclass(frozen=True)
+class SafetySettings:
+    # diff_drive_controller uses 0.5 s; ours is tighter, the last line of safety
+    watchdog_timeout_s: float = setting(0.1, 'command older than this: neutral, latched until arm', 0.02, 0.5)
+    servo_frame_s: float = setting(0.02, 'R/C servo frame period (50 Hz)', 0.005, 0.1, read_only=True)
+    main_peak_current_a: float = setting(29.0, 'main drive peak current trip', 1.0, 50.0)   # DESIGN.md 4
+    # one to three readings are a switching spike; a stall or cable break stays (docs/driver.md, Parameters)
+    main_peak_readings: int = setting(
+        4, 'consecutive main current readings above the peak that trip (125 Hz: 4 = 24-32 ms)', 1, 25)
+    main_continuous_current_a: float = setting(12.5, 'main drive continuous current (I^2t reference)', 1.0, 29.0)
+    # I^2t as a first-order heating model: the time constant is assumed, not in the thesis
+    main_thermal_time_constant_s: float = setting(
+        900.0, 'I^2t: time constant of the heating model (RMS current over about this long vs the continuous '
+        'rating)', 1.0, 7200.0)
+    # 1.5 x the 12 V storage motor's free speed (11,800 rpm)
+    storage_speed_limit_radps: float = setting(1850.0, 'storage motor over-speed trip', 10.0, 5000.0)
+    storage_speed_hold_s: float = setting(0.1, 'time above the speed limit before the trip', 0.0, 5.0)
+    storage_unloaded_current_a: float = setting(
+        0.5, 'storage drive driven but drawing less than this: belt slip / runaway trip (0: off)', 0.0, 5.0)
+    storage_unloaded_voltage_v: float = setting(
+        3.0, 'storage voltage above which the unloaded check applies', 0.5, 24.0)
+    storage_unloaded_hold_s: float = setting(0.5, 'time unloaded before the trip', 0.05, 10.0)
+    storage_resistance_ohm: float = setting(
+        _STORAGE.resistance_ohm, 'storage motor resistance (speed estimate)', 0.01, 10.0)
+    storage_k_e_vs_per_rad: float = setting(_STORAGE.k_e_vs_per_rad, 'storage motor back-emf constant', 1e-4, 1.0)
+    # pulses reach the Sabertooth late: a reading may show the current of an older voltage
+    storage_speed_lag_s: float = setting(
+        0.3, 'speed estimate: a reading may reflect any storage voltage applied this long before it', 0.0, 2.0)
+    # 24 V lead acid: the ~20 % sag at launch (Figure 10.32) must not trip
+    battery_min_v: float = setting(18.0, 'battery under-voltage trip', 0.0, 30.0)
+    battery_hold_s: float = setting(2.0, 'time below the minimum before the trip', 0.0, 60.0)
+    battery_rearm_margin_v: float = setting(1.0, 'rearm needs battery_min_v + this', 0.0, 10.0)
+    encoder_stale_s: float = setting(0.25, 'no encoder event this long while current flows: trip', 0.02, 10.0)
+    encoder_stale_current_a: float = setting(3.0, 'current above which the encoder must move', 0.0, 29.0)
+    sensor_timeout_s: float = setting(0.5, 'no analog reading this long: device detached', 0.02, 10.0)
+    sensor_stuck_s: float = setting(
+        0.5, 'a current reading unchanged this long while its drive changes: sensor stuck', 0.1, 10.0)
+    # 2 V and 40 rad/s each move a working main current reading by about 11 A
+    sensor_stuck_voltage_v: float = setting(
+        2.0, 'applied voltage change that must move a working current reading', 0.5, 48.0)
+    sensor_stuck_speed_radps: float = setting(
+        40.0, 'main motor speed change that must move a working main current reading', 1.0, 2000.0)
+    # the rails (+-37.9 A) are valid readings of a saturated sensor and count as that current
+    current_ratio_min: float = setting(0.0, '1122 valid voltage ratio, low end', 0.0, 0.5)
+    current_ratio_max: float = setting(1.0, '1122 valid voltage ratio, high end', 0.5, 1.0)
+    battery_sensor_min_v: float = setting(0.05, '1135 valid sensor volts, low end', 0.0, 2.5)
+    battery_sensor_max_v: float = setting(4.95, '1135 valid sensor volts, high end', 2.5, 5.0)
+    # normal operation only: a trip goes neutral at once
+    pulse_slew_us_per_s: float = setting(2500.0, 'pulse slew limit in normal operation', 10.0, 100000.0)
+    main_pulse_min_us: float = setting(
+        MAIN_LIMITS.min_us, 'main drive pulse limit, low (full reverse)', 1000.0, 1499.0)
+    main_pulse_max_us: float = setting(
+        MAIN_LIMITS.max_us, 'main drive pulse limit, high (full forward)', 1501.0, 2000.0)
+    storage_pulse_min_us: float = setting(
+        STORAGE_LIMITS.min_us, 'storage drive pulse limit, low (-12 V of 24 V)', 1000.0, 1499.0)
+    storage_pulse_max_us: float = setting(
+        STORAGE_LIMITS.max_us, 'storage drive pulse limit, high (+12 V of 24 V)', 1501.0, 2000.0)
+    storage_overdrive_min_us: float = setting(
+        STORAGE_LIMITS.overdrive_min_us, 'storage launch overdrive limit, low', 1000.0, 1499.0)
+    storage_overdrive_max_us: float = setting(
+        STORAGE_LIMITS.overdrive_max_us, 'storage launch overdrive limit, high', 1501.0, 2000.0)
+    # the launch of Figure 10.3 needs 1 s
+    storage_overdrive_max_s: float = setting(1.5, 'longest storage overdrive window', 0.0, 5.0)
+    storage_overdrive_cooldown_s: float = setting(5.0, 'time before another overdrive window', 0.0, 600.0)
+    winch: WinchSettings = field(default_factory=WinchSettings)
+
+    def __post_init__(self):
+        _ = self.main_limits, self.storage_limits     # bad pulse limits are refused here, not at the first frame
+
+    @cached_property
+    def main_limits(self) -> ChannelLimits:
+        return ChannelLimits(self.main_pulse_min_us, self.main_pulse_max_us)
+
+    @cached_property
+    def storage_limits(self) -> ChannelLimits:
+        return ChannelLimits(self.storage_pulse_min_us, self.storage_pulse_max_us,
+                             self.storage_overdrive_min_us, self.storage_overdrive_max_us)
