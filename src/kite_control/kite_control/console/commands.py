@@ -100,3 +100,9 @@ def record_fields(cmd: Command, origin: str, outcome: Outcome) -> Dict[str, Any]
 def result_frame(cmd: Optional[Command], outcome: Outcome) -> Dict[str, Any]:
     return {'type': 'result', 'id': cmd.id if cmd else None, 'cmd': cmd.cmd if cmd else None,
             'accepted': outcome.accepted, 'message': outcome.message, **outcome.extra}
+
+
+def log_text(cmd: Command, origin: str, fields: Dict[str, Any], outcome: Outcome) -> str:
+    """The node's log line for one command (fields: record_fields of it)."""
+    return (f"command {cmd.cmd} {fields['arguments']} from {origin}: "
+            f"{'accepted' if outcome.accepted else 'REFUSED'}: {outcome.message}")

@@ -62,10 +62,7 @@ class ConsoleServer:
         self.log = log
         self.command_rate_hz = command_rate_hz
         self.clients: Set[ServerConnection] = set()
-        # Flow control: a page acknowledges each frame ({"ack": seq}); one that has fallen more than
-        # MAX_IN_FLIGHT frames behind gets no new frame until it catches up, so a starved browser
-        # sees the latest state late by one frame, not by a queue of seconds. Frames are whole
-        # snapshots: a skipped one loses nothing. A client that never acks is not throttled.
+        # flow control: a page MAX_IN_FLIGHT frames behind its acks skips frames, not queues them (docs/console.md)
         self.acked: Dict[ServerConnection, int] = {}
         self.seq = 0
         self.frames_sent = 0

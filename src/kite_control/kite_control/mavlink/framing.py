@@ -9,7 +9,7 @@ on a serial line would, so valid frames behind garbage still decode. An unknown 
 from __future__ import annotations
 
 import re
-from typing import List
+from typing import List, Optional
 
 from kite_control.mavlink import mavlink
 from kite_control.mavlink.counters import Counters
@@ -46,52 +46,10 @@ class FrameParser:
             i = m.start()
             if i > pos:
                 self._stray(i - pos)
-            v2 = buf[i] == _V2
-            header = 10 if v2 else 6
-            if n - i < header:
-                break  # wait for the rest of the header
-            if v2 and buf[i + 2] & ~_SIGNED:
-                c.bad_frames += 1  # incompat flags this MAVLink does not know: not a frame start
-                pos = i + 1
-                continue
-            msgid = (buf[i + 7] | buf[i + 8] << 8 | buf[i + 9] << 16) if v2 else buf[i + 5]
-            known = msgid in _MAX_LEN
-            if known and buf[i + 1] > _MAX_LEN[msgid]:
-                c.bad_frames += 1  # longer than its id allows: damaged header or not a frame at all
-                pos = i + 1
-                continue
-            signature = mavlink.MAVLINK_SIGNATURE_BLOCK_LEN if v2 and buf[i + 2] & _SIGNED else 0
-            total = header + buf[i + 1] + 2 + signature
-            if n - i < total:
-                break
-            if not known:
-                end = i + total
-                if end == n and not end_of_packet:
-                    break  # decide when the next byte shows whether a frame follows
-                if end == n or buf[end] in (_V1, _V2):
-                    c.unknown_ids += 1
-                    c.messages_received += 1
-                    pos = end
-                else:
-                    c.bad_frames += 1
-                    pos = i + 1
-                continue
-            try:
-                msg = self._mav.decode(bytearray(buf[i:i + total]))
-            except mavlink.MAVError as exc:
-                if 'CRC' in exc.message:
-                    c.bad_crc += 1
-                else:
-                    c.bad_frames += 1
-                pos = i + 1
-                continue
-            except Exception:  # noqa: BLE001 - a payload pymavlink cannot unpack must not stop the reader
-                c.bad_frames += 1
-                pos = i + 1
-                continue
-            c.messages_received += 1
-            out.append(msg)
-            pos = i + total
+            after = self._frame_at(buf, i, end_of_packet, out)
+            if after is None:
+                break  # wait for the rest of the frame
+            pos = after
         if end_of_packet and pos < n:
             c.bad_frames += 1
             c.truncated += 1
@@ -101,6 +59,59 @@ class FrameParser:
             self._stray(len(buf))
             buf.clear()
         return out
+
+    def _frame_at(self, buf: bytearray, i: int, end_of_packet: bool,
+                  out: List[mavlink.MAVLink_message]) -> Optional[int]:
+        """Where the search goes on after the start byte at i (i + 1: no frame there); None: bytes missing."""
+        c, n = self.counters, len(buf)
+        v2 = buf[i] == _V2
+        header = 10 if v2 else 6
+        if n - i < header:
+            return None
+        if v2 and buf[i + 2] & ~_SIGNED:
+            c.bad_frames += 1  # incompat flags this MAVLink does not know: not a frame start
+            return i + 1
+        msgid = (buf[i + 7] | buf[i + 8] << 8 | buf[i + 9] << 16) if v2 else buf[i + 5]
+        known = msgid in _MAX_LEN
+        if known and buf[i + 1] > _MAX_LEN[msgid]:
+            c.bad_frames += 1  # longer than its id allows: damaged header or not a frame at all
+            return i + 1
+        signature = mavlink.MAVLINK_SIGNATURE_BLOCK_LEN if v2 and buf[i + 2] & _SIGNED else 0
+        total = header + buf[i + 1] + 2 + signature
+        if n - i < total:
+            return None
+        if not known:
+            return self._unknown_id(buf, i, i + total, end_of_packet)
+        return self._decode(buf, i, total, out)
+
+    def _unknown_id(self, buf: bytearray, i: int, end: int, end_of_packet: bool) -> Optional[int]:
+        """A frame of an id without CRC_EXTRA: trusted only if the next frame starts right after it."""
+        c, n = self.counters, len(buf)
+        if end == n and not end_of_packet:
+            return None  # decide when the next byte shows whether a frame follows
+        if end == n or buf[end] in (_V1, _V2):
+            c.unknown_ids += 1
+            c.messages_received += 1
+            return end
+        c.bad_frames += 1
+        return i + 1
+
+    def _decode(self, buf: bytearray, i: int, total: int, out: List[mavlink.MAVLink_message]) -> int:
+        c = self.counters
+        try:
+            msg = self._mav.decode(bytearray(buf[i:i + total]))
+        except mavlink.MAVError as exc:
+            if 'CRC' in exc.message:
+                c.bad_crc += 1
+            else:
+                c.bad_frames += 1
+            return i + 1
+        except Exception:  # noqa: BLE001 - a payload pymavlink cannot unpack must not stop the reader
+            c.bad_frames += 1
+            return i + 1
+        c.messages_received += 1
+        out.append(msg)
+        return i + total
 
     def _stray(self, nbytes: int) -> None:
         self.counters.stray_bytes += nbytes

@@ -80,14 +80,14 @@
     if (!ok) { b.classList.remove('pressed'); showReason(false, 'E-STOP NOT SENT: no connection to the console node'); }
   }
   $('estop').addEventListener('click', estop);
-  // Space and Escape stop from anywhere (capture phase, so no focused button or field eats them);
-  // Space must never "click" a focused mode button instead.
+  // Space and Escape stop from anywhere: capture phase, so no focused button or field eats them
   document.addEventListener('keydown', (e) => {
     if (e.key === 'Escape' || e.code === 'Space' || e.key === ' ') {
       e.preventDefault(); e.stopPropagation();
       if (!e.repeat) estop();
     }
   }, true);
+  // a focused button "clicks" on Space's release: swallow it
   document.addEventListener('keyup', (e) => {
     if (e.code === 'Space' || e.key === ' ') { e.preventDefault(); e.stopPropagation(); }
   }, true);
