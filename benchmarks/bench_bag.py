@@ -328,8 +328,8 @@ def check_bag(bag_path: str) -> dict:
 
 # --- 4. replay drives the estimator ---------------------------------------------------------
 def bench_replay_estimator(tmp: str, bag_path: str) -> dict:
-    from kite_control.bag.compare import compare_states
     from kite_control.bag.mcap_reader import open_bag
+    from kite_tools.analysis.compare import compare_states
     out_dir = os.path.join(tmp, 'replayed')
     est = subprocess.Popen([exe('kite_control', 'estimator'), '--ros-args', '-r', '__node:=estimator'],
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

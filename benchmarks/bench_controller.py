@@ -11,7 +11,7 @@ Writes docs/benchmarks/controller.json (Table 6.4 is benchmarks/bench_table64.py
 Run from the repo root with env.sh sourced:
     python benchmarks/bench_controller.py [--duration S] [--jobs N] [--estimators lag,kalman]
     python benchmarks/bench_controller.py --latency-only      (merges the latency figures in)
-Each sweep run is a headless kite_control.batch.run (deterministic for the scenario's seeds).
+Each sweep run is a headless kite_tools.batch.run (deterministic for the scenario's seeds).
 """
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ import platform
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-from kite_control.batch import run
+from kite_tools.batch import run
 
 WINDS = (18, 20, 22, 25, 28)
 KEYS = ('cycles', 'mean_mech_power_w', 'mean_elec_power_w', 'efficiency', 'cycle_duration_s', 'min_tension_n',
@@ -62,12 +62,15 @@ def latency(rate_hz: float, seconds: float = 20.0) -> dict:
     procs = [start_node('kite_sim', 'sim', '-p', 'scenario:=thesis-6.4c', '-p', 'start_airborne:=true',
                         '-p', 'mavlink_url:=udpout:127.0.0.1:14998'),
              start_node('kite_winch_driver', 'winch_driver', '-p', 'backend:=sim'),
-             start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', f'gear_ratio:={gear}'),
-             start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', 'require_autopilot:=false',
-                        '-p', f'control_rate_hz:={rate_hz}', '-p', f'gear_ratio:={gear}', '-p', 'cable_min_m:=95.0',
-                        '-p', 'cable_max_m:=115.0', '-p', 'deploy_current_a:=20.0', '-p', 'retrieve_current_a:=5.0',
-                        '-p', 'pitch_deploy_rad:=0.349', '-p', 'pitch_retrieve_rad:=0.01745',
-                        '-p', 'storage_current_a:=0.0')]
+             start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', f'winch.gear_ratio:={gear}'),
+             start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p',
+                        'reactions.require_autopilot:=false',
+                        '-p', f'control_rate_hz:={rate_hz}', '-p', f'winch.gear_ratio:={gear}', '-p',
+                        'cycle.cable_min_m:=95.0',
+                        '-p', 'cycle.cable_max_m:=115.0', '-p', 'cycle.deploy_current_a:=20.0', '-p',
+                        'cycle.retrieve_current_a:=5.0',
+                        '-p', 'cycle.pitch_deploy_rad:=0.349', '-p', 'cycle.pitch_retrieve_rad:=0.01745',
+                        '-p', 'cycle.storage_current_a:=0.0')]
     w = Watcher('bench_controller')
     try:
         w.subscribe(DiagnosticArray, '/diagnostics')
@@ -115,14 +118,14 @@ def main() -> int:
                                                          f'estimator={est}']))
     # ADAPTIVE at AUTO's own relay lengths (80-160 m): what the longer reel-out contributes
     same_relay = [('thesis-6.4c', a.duration, [f'wind.speed_mps={w}', 'controller.mode=adaptive',
-                                               'controller.adaptive_cable_max_m=0', 'estimator=lag']) for w in WINDS]
+                                               'controller.adaptive.cable_max_m=0', 'estimator=lag']) for w in WINDS]
     # is the reel-in spoiler still needed? (the thesis's Chapter 7 finds shaped trajectories need none)
     no_spoiler = [('thesis-6.4c', a.duration, [f'wind.speed_mps={w}', 'controller.mode=adaptive',
-                                               'controller.adaptive_spoiler_fraction=0', 'estimator=lag'])
+                                               'controller.spoiler.fraction=0', 'estimator=lag'])
                   for w in WINDS]
     # within the motor's rating: the thesis scenarios switch the rms limit off (main_current_cont_a 29)
     rated = [('thesis-6.4c', RATED_S, [f'wind.speed_mps={w}', f'controller.mode={mode}',
-                                       'controller.main_current_cont_a=12.5', 'estimator=lag'])
+                                       'controller.limits.main_current_cont_a=12.5', 'estimator=lag'])
              for w in RATED_WINDS for mode in ('auto', 'adaptive')]
     t0 = time.perf_counter()
     load_before = os.getloadavg()

@@ -1,6 +1,6 @@
 """Controller safety and the full graph.
 
-1. Normal episodes (headless `kite_control.batch.run`, AUTO and ADAPTIVE): how long the estimated tension
+1. Normal episodes (headless `kite_tools.batch.run`, AUTO and ADAPTIVE): how long the estimated tension
    stays below tension_margin_n, and how long the glider's airspeed stays below the stall detector's
    threshold, in runs with no fault. The cable-break and stall detectors (control/supervision.py) must
    wait longer than the longest of these. Also the peak true main current (the driver trips at 29 A).
@@ -22,7 +22,7 @@ import socket
 import sys
 import time
 
-from kite_control.batch import run
+from kite_tools.batch import run
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 OUT = os.path.join(HERE, '..', 'docs', 'benchmarks', 'controller_graph.json')
@@ -30,7 +30,8 @@ AIRSPEEDS = (15.0, 12.0, 10.0)   # candidate stall thresholds, m/s (the thesis's
 CYCLING = (4, 5)          # MODE_AUTO, MODE_ADAPTIVE
 RUNS = [  # scenario, overrides (no fault in any of them)
     ('thesis-6.2', []), ('thesis-6.4c', []), ('thesis-6.5b', []), ('thesis-6.5e', []),
-    ('thesis-6.4c', ['controller.min_cable_m=95', 'controller.max_cable_m=115']),   # the full-graph test's relay
+    ('thesis-6.4c', ['controller.cycle.cable_min_m=95', 'controller.cycle.cable_max_m=115']),
+      # the full-graph test's relay
     ('thesis-6.4c', ['controller.mode=adaptive', 'wind.speed_mps=20']),
     ('thesis-6.4c', ['controller.mode=adaptive', 'wind.speed_mps=22']),
     ('thesis-6.4c', ['controller.mode=adaptive', 'wind.speed_mps=25']),
@@ -94,7 +95,7 @@ def episodes(duration_s: float) -> list:
             undo()
         tr = r.trace
         active = [m in CYCLING for m in tr['mode']]
-        low_t = _episodes(tr['t'], [x < s.tension_margin_n for x in tr['est_tension']], active)
+        low_t = _episodes(tr['t'], [x < s.limits.tension_margin_n for x in tr['est_tension']], active)
         slow = {v: _episodes(tr['t'], [x < v for x in tr['airspeed']], active) for v in AIRSPEEDS}
         rows.append({
             'scenario': scenario, 'overrides': overrides, 'duration_s': duration_s,
@@ -102,7 +103,7 @@ def episodes(duration_s: float) -> list:
             'final_mode': r.summary.get('final_mode'), 'last_reason': r.summary.get('last_transition_reason'),
             'low_tension_episodes': len(low_t), 'low_tension_longest_s': round(max(low_t, default=0.0), 2),
             'cable_break_clock_longest_s': round(_break_clock_longest(tr['t'], tr['est_tension'], active, s), 2),
-            'cable_break_time_s': s.cable_break_time_s, 'stall_flag_steps': counts['stall_steps'],
+            'cable_break_time_s': s.reactions.cable_break_time_s, 'stall_flag_steps': counts['stall_steps'],
             'cable_break_flag_steps': counts['cable_break_steps'],
             'low_airspeed_longest_s': {f'below_{v:g}_mps': round(max(e, default=0.0), 2) for v, e in slow.items()},
             'min_airspeed_mps': round(min((a for a, on in zip(tr['airspeed'], active, strict=True) if on),
@@ -135,12 +136,13 @@ def latency(rate_hz: float, window_s: float = 20.0) -> dict:
     procs = [start_node('kite_sim', 'sim', '-p', 'scenario:=thesis-6.4c', '-p', 'start_airborne:=true',
                         '-p', f'mavlink_url:=udpout:127.0.0.1:{port}'),
              start_node('kite_winch_driver', 'winch_driver', '-p', 'backend:=sim'),
-             start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', 'gear_ratio:=2.0'),
+             start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', 'winch.gear_ratio:=2.0'),
              start_node('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{port}'),
-             start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', 'gear_ratio:=2.0',
-                        '-p', 'cable_min_m:=95.0', '-p', 'cable_max_m:=115.0', '-p', 'deploy_current_a:=20.0',
-                        '-p', 'retrieve_current_a:=3.0', '-p', 'pitch_retrieve_rad:=-0.0524',
-                        '-p', 'storage_current_a:=0.0', '-p', f'control_rate_hz:={rate_hz}',
+             start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', 'winch.gear_ratio:=2.0',
+                        '-p', 'cycle.cable_min_m:=95.0', '-p', 'cycle.cable_max_m:=115.0', '-p',
+                        'cycle.deploy_current_a:=20.0',
+                        '-p', 'cycle.retrieve_current_a:=3.0', '-p', 'cycle.pitch_retrieve_rad:=-0.0524',
+                        '-p', 'cycle.storage_current_a:=0.0', '-p', f'control_rate_hz:={rate_hz}',
                         '-p', f'timing_window_s:={window_s}')]
     w = Watcher('bench_controller_graph')
     load0 = os.getloadavg()[0]

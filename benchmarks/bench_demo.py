@@ -85,7 +85,7 @@ def main() -> int:
     w = Watcher('bench_demo')
     w.node.create_subscription(SimTruth, '/sim/truth', energy, 100)
     w.subscribe(ControllerStatus, '/controller/status', keep=10)
-    up = Proc([sys.executable, '-m', 'kite_control.cli.main', 'up', '--profile', 'sim', '--mode', 'auto',
+    up = Proc([sys.executable, '-m', 'kite_tools.cli.main', 'up', '--profile', 'sim', '--mode', 'auto',
                '--headless', '--console-port', str(port)], name='kite_up')
     t_start, load_before = time.monotonic(), os.getloadavg()
     try:

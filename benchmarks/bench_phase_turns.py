@@ -1,6 +1,6 @@
 """The controller's current at the phase turns, in-process, with the graph's timing (issue 6 full graph, issue 10 soak).
 
-`kite_control.batch` gives the safety one reading per 20 ms control step; the graph's driver judges 125 Hz
+`kite_tools.batch` gives the safety one reading per 20 ms control step; the graph's driver judges 125 Hz
 readings, four of them past 29 A in a row trip it. This stand-in keeps that timing without DDS: the plant steps
 8 ms, each step's 1122 reading goes to the driver's own `Safety` and to the controller's fast current guard
 (`Limits.observe_raw`/`guard`, which may send a command between ticks), the estimator sees every encoder
@@ -18,7 +18,6 @@ import json
 import os
 import time
 
-from kite_control.batch import _estimator, controller_settings
 from kite_control.control import phases as P
 from kite_control.control.glider import GliderInfo
 from kite_control.estimation.base import SensorSample
@@ -26,22 +25,25 @@ from kite_model.phidgets import current_from_1122_ratio, voltage_from_1135
 from kite_model.rc_pulse import pulse_from_voltage, voltage_from_pulse
 from kite_sim.plant import Plant
 from kite_sim.scenario import load_scenario
+from kite_tools.batch import _estimator, controller_settings
 from kite_winch_driver.safety import MAIN_OVERCURRENT, Safety
 
 READING_S, CONTROL_S, FRAME_S, TELEMETRY_S = 0.008, 0.02, 0.02, 0.2
 SET_POINT_A = 26.0
-RELAY = ['controller.cable_min_m=95', 'controller.cable_max_m=115', 'controller.storage_current_a=0',
-         'controller.deploy_current_a=20', 'controller.main_current_cont_a=12.5', 'sim.start=airborne']
+RELAY = ['controller.cycle.cable_min_m=95', 'controller.cycle.cable_max_m=115', 'controller.cycle.storage_current_a=0',
+         'controller.cycle.deploy_current_a=20', 'controller.limits.main_current_cont_a=12.5', 'sim.start=airborne']
 CONFIGS = {   # name: (scenario, overrides)
     'full-graph test (thesis defaults: retrieve 5 A at 1 deg), relay 95-115 m, airborne at 80 m': (
-        'thesis-6.4c', RELAY + ['controller.retrieve_current_a=5', 'controller.pitch_retrieve_rad=0.01745',
+        'thesis-6.4c', RELAY + ['controller.cycle.retrieve_current_a=5', 'controller.cycle.pitch_retrieve_rad=0.01745',
                                 'glider.airborne_length_m=80']),
     'the same, airborne at 100 m (the first reel-out from rest reaches the first turn at 4.2 m/s)': (
-        'thesis-6.4c', RELAY + ['controller.retrieve_current_a=5', 'controller.pitch_retrieve_rad=0.01745']),
+        'thesis-6.4c', RELAY + ['controller.cycle.retrieve_current_a=5',
+                                'controller.cycle.pitch_retrieve_rad=0.01745']),
     'thesis-6.4c set-points (retrieve 3 A at -3 deg), relay 95-115 m': (
-        'thesis-6.4c', RELAY + ['controller.retrieve_current_a=3', 'controller.pitch_retrieve_rad=-0.0524']),
+        'thesis-6.4c', RELAY + ['controller.cycle.retrieve_current_a=3',
+                                'controller.cycle.pitch_retrieve_rad=-0.0524']),
     'soak (baseline, the node defaults: 15 A reel-out)': ('baseline', ['sim.start=airborne',
-                                                                       'controller.main_current_cont_a=12.5']),
+                                                                       'controller.limits.main_current_cont_a=12.5']),
 }
 
 

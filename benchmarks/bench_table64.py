@@ -7,7 +7,7 @@ Writes docs/benchmarks/table64.json and docs/img/controller-table64-reelout.png 
 tension against the slowest reel-out the thesis's efficiency allows). docs/sim.md ("What the thesis says and
 what we get") and docs/perf/controller.md carry the figures. Run from the repo root with env.sh sourced:
     python benchmarks/bench_table64.py [--duration S] [--jobs N]
-Each row is a deterministic headless kite_control.batch.run.
+Each row is a deterministic headless kite_tools.batch.run.
 """
 from __future__ import annotations
 
@@ -20,15 +20,16 @@ import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-from kite_control.batch import controller_settings, run
 from kite_sim.efficiency_bound import best_reel_out, peak_efficiency, reel_out_efficiency
 from kite_sim.scenario import load_scenario
+from kite_tools.batch import controller_settings, run
 
 # label, scenario, overrides, Table 6.4: mech W, elec W, efficiency
 ROWS = [
     ('6.2 (22 m/s, GR 3.43, 5/20 A, 1 deg)', 'thesis-6.2', [], 111, 70, 0.63),
     ('6.4 (22 m/s, GR 2, 5/20 A, 1 deg)', 'thesis-6.4c',
-     ['controller.deploy_current_a=20', 'controller.retrieve_current_a=5', 'controller.retrieve_pitch_deg=1'], 65, 40,
+     ['controller.cycle.deploy_current_a=20', 'controller.cycle.retrieve_current_a=5',
+      'controller.cycle.pitch_retrieve_deg=1'], 65, 40,
      0.61),
     ('6.4c (22 m/s, GR 2, 3/25 A, -3 deg)', 'thesis-6.4c', [], 130, 80, 0.62),
     ('6.5b (20 m/s, GR 2, 5/20 A, 1 deg)', 'thesis-6.5b', [], 70, 37, 0.53),
@@ -98,7 +99,7 @@ def row(job) -> dict:
             n_out += 1
             speeds.append(tr['speed'][k])
             tensions.append(tr['tension'][k])
-            i_sq += abs(tr['main_i'][k] + s.deploy_current_a) <= 0.1 * s.deploy_current_a
+            i_sq += abs(tr['main_i'][k] + s.cycle.deploy_current_a) <= 0.1 * s.cycle.deploy_current_a
             if t - last >= 0.5:
                 pts.append((round(tr['speed'][k], 3), round(tr['tension'][k], 1)))
                 last = t
@@ -107,9 +108,9 @@ def row(job) -> dict:
                 sat += abs(tr['elevator'][k]) >= lim - 1e-6
         elif ph == REEL_IN:
             n_in += 1
-            i_in_sq += abs(tr['main_i'][k] + s.retrieve_current_a) <= 1.0
+            i_in_sq += abs(tr['main_i'][k] + s.cycle.retrieve_current_a) <= 1.0
     ke, kt, rr, b = _motor(wp.main)
-    i_d, v_max, k = s.deploy_current_a, wp.main.v_max_v, wp.k
+    i_d, v_max, k = s.cycle.deploy_current_a, wp.main.v_max_v, wp.k
     ours_bound = best_reel_out(ke, kt, rr, b, i_d, v_max)
     thesis_bound = best_reel_out(TABLE_6_3_K_E, kt, rr, b, i_d, v_max)
     v_med = statistics.median(speeds) if speeds else math.nan

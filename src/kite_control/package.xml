@@ -3,7 +3,7 @@
 <package format="3">
   <name>kite_control</name>
   <version>0.1.0</version>
-  <description>Estimator, phase controller, MAVLink bridge, operator console, recorder and the kite command line.</description>
+  <description>The runtime nodes: estimator, phase controller, MAVLink bridge, operator console and recorder.</description>
   <maintainer email="winch-team@kite-winch.example.org">Kite winch team</maintainer>
   <license>Apache-2.0</license>
 
@@ -17,13 +17,10 @@
   <exec_depend>kite_interfaces</exec_depend>
   <exec_depend>kite_common</exec_depend>
   <exec_depend>kite_model</exec_depend>
-  <exec_depend>kite_sim</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>pymavlink</exec_depend>
   <exec_depend>mcap</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>kite_winch_driver</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>python3-websockets</exec_depend>
   <exec_depend>launch</exec_depend>

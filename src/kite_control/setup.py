@@ -21,7 +21,7 @@ setup(
     zip_safe=True,
     maintainer='Kite winch team',
     maintainer_email='winch-team@kite-winch.example.org',
-    description='Estimator, phase controller, MAVLink bridge, operator console, recorder and the kite command line.',
+    description='Estimator, phase controller, MAVLink bridge, operator console and recorder: the runtime nodes.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
@@ -30,7 +30,6 @@ setup(
             'mavlink_bridge = kite_control.nodes.bridge_node:main',
             'console = kite_control.nodes.console_node:main',
             'recorder = kite_control.nodes.recorder_node:main',
-            'kite = kite_control.cli.main:main',
         ],
     },
 )

@@ -5,7 +5,8 @@ import importlib.util
 import numpy as np
 import pytest
 
-from kite_control.bag import identify, test_sequence
+from kite_tools.analysis import identification_sequence as test_sequence
+from kite_tools.analysis import identify
 
 TRUE = dict(r=0.177, ke=0.0491, kt=0.0443, b=0.00027, j=670e-6)  # K_t != K_e, as eq 9.4 vs 9.5
 K = (48 / 14) / 0.021
@@ -83,8 +84,8 @@ def test_sequence_matches_figure_9_3_shape():
 
 @pytest.mark.skipif(importlib.util.find_spec('kite_sim.plant') is None, reason='kite_sim.plant not built yet')
 def test_identifies_the_simulated_winch():
-    from kite_control.bag.sim_test import run_sequence_in_sim
     from kite_model.winch import THESIS_WINCH
+    from kite_tools.analysis.sequence_in_sim import run_sequence_in_sim
     rec, k = run_sequence_in_sim('baseline')
     got = identify.identify(rec, k)
     m = THESIS_WINCH.main

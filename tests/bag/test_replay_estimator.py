@@ -12,8 +12,8 @@ import subprocess
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 
-from kite_control.bag.compare import compare_states
 from kite_control.bag.mcap_reader import open_bag
+from kite_tools.analysis.compare import compare_states
 
 from helpers.procs import free_udp_port, kite_cli, start_node
 from helpers.ros import Watcher

@@ -6,7 +6,7 @@ import math
 from bagtools import Msgs, write_bag
 
 from kite_control.bag.mcap_reader import open_bag
-from kite_control.bag.report import build_report, mode_bands
+from kite_tools.analysis.report import build_report, mode_bands
 
 STATE = 'kite_interfaces/msg/WinchState'
 STATUS = 'kite_interfaces/msg/ControllerStatus'

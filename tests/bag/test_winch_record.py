@@ -3,7 +3,7 @@ the lower envelope of stamp - device time recovers the clock offset to within th
 follows a slow drift (a simulator falling behind the wall clock)."""
 import numpy as np
 
-from kite_control.bag.winch_record import clock_offset
+from kite_tools.analysis.winch_record import clock_offset
 
 
 def test_lower_envelope_ignores_random_delays_and_follows_drift():

@@ -13,7 +13,7 @@ pytestmark = pytest.mark.integration
 
 def test_kite_up_sim_stops_cleanly_on_ctrl_c(tmp_path):
     # What `make demo` runs, less the browser window; Ctrl-C reaches the whole foreground group.
-    proc = Proc([sys.executable, '-m', 'kite_control.cli.main', 'up', '--profile', 'sim', '--headless'],
+    proc = Proc([sys.executable, '-m', 'kite_tools.cli.main', 'up', '--profile', 'sim', '--headless'],
                 name='kite_up', cwd=str(tmp_path))
     try:
         assert wait_for(lambda: 'Ctrl-C' in proc.output() or not proc.alive(), 90), proc.output()

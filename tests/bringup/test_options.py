@@ -2,8 +2,9 @@
 console port, --mode, --set; and the shipped profiles load and put the driver on the right backend."""
 import pytest
 
-from kite_control.bringup.options import OptionError, apply_options, console_url, parse_set
-from kite_control.bringup.profile import load_profile
+from kite_common.yamlfile import ConfigError
+from kite_tools.bringup.options import OptionError, apply_options, console_url, parse_set
+from kite_tools.bringup.profile import load_profile
 
 
 def test_shipped_profiles_load_and_the_sim_driver_uses_the_sim_backend():
@@ -50,3 +51,28 @@ def test_parse_set_reads_yaml_values():
     assert parse_set('a.b=24') == ('a', 'b', 24)
     assert parse_set('a.b=udpin:0.0.0.0:1') == ('a', 'b', 'udpin:0.0.0.0:1')
     assert parse_set('a.b=[x, y]') == ('a', 'b', ['x', 'y'])
+
+
+def test_the_winch_block_reaches_every_node_and_a_nodes_own_entry_wins(tmp_path):
+    path = tmp_path / 'p.yaml'
+    path.write_text('winch: {gear_ratio: 2.0}\nnodes:\n'
+                    '  - {name: estimator, package: kite_control, executable: estimator}\n'
+                    '  - {name: controller, package: kite_control, executable: controller,'
+                    ' parameters: {winch.gear_ratio: 3.0}}\n')
+    p = apply_options(load_profile(str(path)), sets=['winch.capstan_radius_m=0.022'])
+    assert p.parameters_of(p.node('estimator')) == {'winch.gear_ratio': 2.0, 'winch.capstan_radius_m': 0.022}
+    assert p.parameters_of(p.node('controller'))['winch.gear_ratio'] == 3.0
+
+
+def test_a_bad_winch_entry_is_refused_naming_it(tmp_path):
+    path = tmp_path / 'p.yaml'
+    path.write_text('winch: {gear_ratio: 99.0}\nnodes:\n  - {name: estimator, package: kite_control, executable: x}\n')
+    with pytest.raises(ConfigError, match=r"winch.gear_ratio.*99.0 is out of range"):
+        load_profile(str(path))
+    path.write_text('winch: {gearing: 2}\nnodes:\n  - {name: estimator, package: kite_control, executable: x}\n')
+    with pytest.raises(ConfigError, match='winch.gearing.*unknown key'):
+        load_profile(str(path))
+    ok = tmp_path / 'ok.yaml'
+    ok.write_text('nodes:\n  - {name: estimator, package: kite_control, executable: x}\n')
+    with pytest.raises(OptionError, match='winch.k_e_vs_per_rad'):
+        apply_options(load_profile(str(ok)), sets=['winch.k_e_vs_per_rad=-1'])

@@ -115,7 +115,7 @@ def graph():
                            '-p', 'encoder_stale_s:=5.0', '-p', 'watchdog_timeout_s:=0.5')
         g.start('kite_control', 'estimator')
         # a loaded test machine delivers /winch/state late: a longer staleness timeout than the field's
-        g.start('kite_control', 'controller', '-p', 'estimate_timeout_s:=2.0')
+        g.start('kite_control', 'controller', '-p', 'reactions.estimate_timeout_s:=2.0')
         g.start('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{mav}')
         g.console = g.start('kite_control', 'console', '-p', f'port:={g.port}')
         g.net_console = g.start('kite_control', 'console', '-r', '__node:=console_net', '-p', 'bind_address:=0.0.0.0',
@@ -192,45 +192,46 @@ def test_page_loads_and_live_values_change(graph, page):
 
 
 def test_setpoint_change_reaches_the_controller(graph, page):
-    before = graph.param('controller', 'deploy_current_a')
+    before = graph.param('controller', 'cycle.deploy_current_a')
     target = 17.5 if abs(before - 17.5) > 0.1 else 18.5
-    box = page.locator('#setpoints input[name=deploy_current_a]')
+    box = page.locator('#setpoints input[name="cycle.deploy_current_a"]')
     box.fill(str(target))
-    page.locator('#setpoints tr[data-name=deploy_current_a] .set').click()
-    page.wait_for_function("document.querySelector('#setpoints tr.msg[data-for=deploy_current_a]').textContent"
+    page.locator('#setpoints tr[data-name="cycle.deploy_current_a"] .set').click()
+    page.wait_for_function("document.querySelector('#setpoints tr.msg[data-for=\"cycle.deploy_current_a\"]')"
+                           ".textContent"
                            ".startsWith('set:')", timeout=30000)
-    assert graph.watcher.wait_for(lambda: abs(graph.param('controller', 'deploy_current_a') - target) < 1e-9, 10)
+    assert graph.watcher.wait_for(lambda: abs(graph.param('controller', 'cycle.deploy_current_a') - target) < 1e-9, 10)
     rec = graph.watcher.wait_for_message('/console/commands', 5, lambda m: m.command == 'set_param' and m.accepted)
-    assert rec is not None and json.loads(rec.arguments) == {'name': 'deploy_current_a', 'value': target}
+    assert rec is not None and json.loads(rec.arguments) == {'name': 'cycle.deploy_current_a', 'value': target}
     assert rec.origin.startswith('console 127.0.0.1:')
 
 
 def test_invalid_setpoint_refused_in_page_with_reason(graph, page):
-    before = graph.param('controller', 'deploy_current_a')
+    before = graph.param('controller', 'cycle.deploy_current_a')
     n_cmds = graph.watcher.count('/console/commands')
-    page.locator('#setpoints input[name=deploy_current_a]').fill('99')
-    page.locator('#setpoints tr[data-name=deploy_current_a] .set').click()
-    msg = page.locator('#setpoints tr.msg[data-for=deploy_current_a]')
+    page.locator('#setpoints input[name="cycle.deploy_current_a"]').fill('99')
+    page.locator('#setpoints tr[data-name="cycle.deploy_current_a"] .set').click()
+    msg = page.locator('#setpoints tr.msg[data-for="cycle.deploy_current_a"]')
     assert 'out of range' in msg.inner_text() and '[0, 40] A' in msg.inner_text()
-    assert 'invalid' in page.locator('#setpoints input[name=deploy_current_a]').get_attribute('class')
+    assert 'invalid' in page.locator('#setpoints input[name="cycle.deploy_current_a"]').get_attribute('class')
     browser.screenshot(page, 'setpoint-refused')
     # ... and again by the console node when a page skips its own check
     res = page.evaluate("""() => new Promise((ok) => {
         const ws = new WebSocket('ws://' + location.host + '/ws');
         ws.onmessage = (e) => { const m = JSON.parse(e.data);
-          const bad = {cmd: 'set_param', name: 'deploy_current_a', value: 99, id: 1};
+          const bad = {cmd: 'set_param', name: 'cycle.deploy_current_a', value: 99, id: 1};
           if (m.type === 'hello') ws.send(JSON.stringify(bad));
           if (m.type === 'result') { ws.close(); ok(m); } };
       })""")
     assert res['accepted'] is False and 'out of range' in res['message']
     # ... and by the controller for what only it knows (cable_min_m must stay below cable_max_m)
-    cmax = graph.param('controller', 'cable_max_m')
-    page.locator('#setpoints input[name=cable_min_m]').fill(f'{cmax + 10:g}')
-    page.locator('#setpoints tr[data-name=cable_min_m] .set').click()
-    page.wait_for_function("document.querySelector('#setpoints tr.msg[data-for=cable_min_m]').textContent"
+    cmax = graph.param('controller', 'cycle.cable_max_m')
+    page.locator('#setpoints input[name="cycle.cable_min_m"]').fill(f'{cmax + 10:g}')
+    page.locator('#setpoints tr[data-name="cycle.cable_min_m"] .set').click()
+    page.wait_for_function("document.querySelector('#setpoints tr.msg[data-for=\"cycle.cable_min_m\"]').textContent"
                            ".startsWith('refused by the node')", timeout=30000)
-    assert graph.param('controller', 'deploy_current_a') == before
-    assert graph.param('controller', 'cable_min_m') < cmax
+    assert graph.param('controller', 'cycle.deploy_current_a') == before
+    assert graph.param('controller', 'cycle.cable_min_m') < cmax
     assert graph.watcher.wait_for(lambda: graph.watcher.count('/console/commands') >= n_cmds + 2, 5)
 
 

@@ -83,3 +83,8 @@ def test_value_messages_round_trip():
     assert value_from_msg(ParameterValue(type=INT, integer_value=3)) == 3
     assert value_from_msg(ParameterValue(type=DBL, double_value=math.pi)) == math.pi
     assert _info(value=float('nan')).to_json()['value'] is None
+
+
+def test_a_grouped_parameter_is_labelled_with_its_group():
+    assert split_unit('cycle.deploy_current_a') == ('deploy current (cycle)', 'A')
+    assert split_unit('launch.time_s') == ('time (launch)', 's')

@@ -59,7 +59,7 @@ def test_set_mode_refused_then_accepted_and_status_published(graph):
         assert r.accepted and r.mode == CS.MODE_DEPLOY, r.reason
         st = w.wait_for_message('/controller/status', 10.0, where=lambda m: m.mode == CS.MODE_DEPLOY)
         assert st is not None and st.mode_name == 'DEPLOY'
-        i_set = ControllerSettings().deploy_current_a
+        i_set = ControllerSettings().cycle.deploy_current_a
         assert st.deploy_current_a == i_set
         cmd = w.wait_for_message('/winch/command', 10.0, where=lambda m: m.arm)
         assert cmd is not None
@@ -94,12 +94,12 @@ def test_parameters_refused_with_reason_and_changed_at_run_time(graph):
         p = Parameter(name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))
         return w.call(SetParameters, '/controller/set_parameters', SetParameters.Request(parameters=[p]),
                       10.0).results[0]
-    r = set_param('deploy_current_a', 99.0)
-    assert not r.successful and 'deploy_current_a' in r.reason and '99' in r.reason
-    r = set_param('cable_min_m', 350.0)
-    assert not r.successful and 'cable_max_m' in r.reason
-    assert set_param('deploy_current_a', 15.0).successful
-    st = w.wait_for_message('/controller/status', 15.0, where=lambda m: m.deploy_current_a == 15.0)
+    r = set_param('cycle.deploy_current_a', 99.0)
+    assert not r.successful and 'cycle.deploy_current_a' in r.reason and '99' in r.reason
+    r = set_param('cycle.cable_min_m', 350.0)
+    assert not r.successful and 'cycle.cable_max_m' in r.reason
+    assert set_param('cycle.deploy_current_a', 12.0).successful
+    st = w.wait_for_message('/controller/status', 15.0, where=lambda m: m.deploy_current_a == 12.0)
     assert st is not None, proc.output()
 
 
@@ -149,8 +149,9 @@ def test_cable_break_in_the_full_graph_faults_and_drives_neutral():
                         '-p', 'mavlink_url:=udpout:127.0.0.1:9'),          # no bridge: MAVLink to the discard port
              start_node('kite_winch_driver', 'winch_driver', '-p', 'backend:=sim'),
              start_node('kite_control', 'estimator'),
-             start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', 'require_autopilot:=false',
-                        '-p', 'cable_break_time_s:=3.0', '-p', 'estimate_timeout_s:=1.5')]
+             start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p',
+                        'reactions.require_autopilot:=false',
+                        '-p', 'reactions.cable_break_time_s:=3.0', '-p', 'reactions.estimate_timeout_s:=1.5')]
     w = Watcher('cable_break_test')
     logs = lambda: '\n'.join(f'--- {p.name}:\n' + p.output()[-2500:] for p in procs)   # noqa: E731
     try:

@@ -33,17 +33,18 @@ def test_auto_generates_over_five_cycles_at_22_mps():
         start_node('kite_sim', 'sim', '-p', 'scenario:=thesis-6.4c', '-p', 'start_airborne:=true',
                    '-p', "set:=['glider.airborne_length_m=80']", '-p', f'mavlink_url:=udpout:127.0.0.1:{port}'),
         start_node('kite_winch_driver', 'winch_driver', '-p', 'backend:=sim'),
-        start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', f'gear_ratio:={GEAR}'),
+        start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', f'winch.gear_ratio:={GEAR}'),
         start_node('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{port}'),
         # a short relay (95..115 m) so six cycles fit in a few minutes; the thesis's default set-points (deploy 20 A
         # at 20 deg, retrieve 5 A at 1 deg; DESIGN.md 6), not thesis-6.4c's 3 A at -3 deg: there the glider
         # dives in faster than the drum reels in, and the slack, taken up, snaps the current past the driver's
         # 29 A (measured, docs/perf/controller_graph.md section 7); no drum
-        start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', f'gear_ratio:={GEAR}',
-                   '-p', 'cable_min_m:=95.0', '-p', 'cable_max_m:=115.0',
-                   '-p', 'deploy_current_a:=20.0', '-p', 'retrieve_current_a:=5.0',
-                   '-p', 'pitch_deploy_rad:=0.349', '-p', 'pitch_retrieve_rad:=0.01745', '-p', 'storage_current_a:=0.0',
-                   '-p', 'estimate_timeout_s:=1.5'),   # a loaded test machine
+        start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', f'winch.gear_ratio:={GEAR}',
+                   '-p', 'cycle.cable_min_m:=95.0', '-p', 'cycle.cable_max_m:=115.0',
+                   '-p', 'cycle.deploy_current_a:=20.0', '-p', 'cycle.retrieve_current_a:=5.0',
+                   '-p', 'cycle.pitch_deploy_rad:=0.349', '-p', 'cycle.pitch_retrieve_rad:=0.01745', '-p',
+                   'cycle.storage_current_a:=0.0',
+                   '-p', 'reactions.estimate_timeout_s:=1.5'),   # a loaded test machine
     ]
     seen = {'faults': 0, 'fault_times': [], 'attached': False, 'startup_flags': 0, 'max_true_current_a': 0.0,
             'first_drive_t': None, 'fault_modes': [], 'trip_trace': None, 'phase': 0}

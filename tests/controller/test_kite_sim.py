@@ -1,8 +1,8 @@
 """`kite sim`: a short headless run writes the JSON summary, deterministically; bad input is refused."""
 import json
 
-from kite_control.batch import run
-from kite_control.cli.main import main
+from kite_tools.batch import run
+from kite_tools.cli.main import main
 
 KEYS = ('mean_mech_power_w', 'mean_elec_power_w', 'efficiency', 'cycles', 'min_tension_n', 'crashed', 'stalled',
         'slack', 'cable_min_m', 'cable_max_m', 'realtime_factor')
@@ -11,7 +11,7 @@ KEYS = ('mean_mech_power_w', 'mean_elec_power_w', 'efficiency', 'cycles', 'min_t
 def test_kite_sim_writes_summary_json(tmp_path):
     out = tmp_path / 'out.json'
     rc = main(['sim', '--scenario', 'thesis-6.4c', '--duration', '15', '--skip-cycles', '0',
-               '--set', 'controller.max_cable_m=110', '--set', 'estimator=lag', '--json', str(out)])
+               '--set', 'controller.cycle.cable_max_m=110', '--set', 'estimator=lag', '--json', str(out)])
     assert rc == 0
     s = json.loads(out.read_text())
     for k in KEYS:
@@ -35,8 +35,8 @@ def test_batch_is_deterministic_and_modes_differ():
 
 def test_kite_sim_refuses_bad_settings(capsys):
     assert main(['sim', '--scenario', 'thesis-6.4c', '--duration', '1', '--set',
-                 'controller.deploy_current_a=99']) == 2
-    assert "'deploy_current_a' = 99.0 is out of range" in capsys.readouterr().err
+                 'controller.cycle.deploy_current_a=99']) == 2
+    assert "'cycle.deploy_current_a' = 99.0 is out of range" in capsys.readouterr().err
     assert main(['sim', '--scenario', 'thesis-6.4c', '--duration', '1', '--set', 'controller.mode=fly']) == 2
     assert "controller.mode 'fly'" in capsys.readouterr().err
     assert main(['sim', '--scenario', 'no-such-scenario', '--duration', '1']) == 2

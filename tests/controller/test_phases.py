@@ -10,9 +10,10 @@ from kite_control.control.relay import PHASE_REEL_IN, PHASE_REEL_OUT
 from kite_control.control.settings import ControllerSettings
 
 # pinned so the tests do not move with the defaults
-S = ControllerSettings().with_values({'cable_min_m': 200.0, 'cable_max_m': 300.0, 'cable_hard_min_m': 100.0,
-                                     'cable_hard_max_m': 450.0, 'launch_max_cable_m': 150.0,
-                                     'adaptive_cable_max_m': 0.0})
+S = ControllerSettings().with_values({'cycle.cable_min_m': 200.0, 'cycle.cable_max_m': 300.0,
+                                      'limits.cable_hard_min_m': 100.0,
+                                     'limits.cable_hard_max_m': 450.0, 'launch.max_cable_m': 150.0,
+                                     'adaptive.cable_max_m': 0.0})
 
 
 def machine(t=0.0, **kw):
@@ -40,7 +41,7 @@ def test_launch_refused_when_deployed_past_limit():
     pm = P.PhaseMachine(S)
     pm.update(0.0, state(length=250.0), glider(alt=0.0))
     ok, reason = pm.request_mode(P.MODE_LAUNCH)
-    assert not ok and 'launch_max_cable_m' in reason and '250.0 m' in reason
+    assert not ok and 'launch.max_cable_m' in reason and '250.0 m' in reason
 
 
 def test_launch_refused_when_airborne_and_from_other_modes():
@@ -77,11 +78,11 @@ def test_launch_profile_runs_on_mode_clock():
     assert pm.time_in_mode_s == pytest.approx(0.7)
     assert d.storage_voltage_v == pytest.approx(-18.0)        # Figure 10.3 at t = 0.7 s
     # main -11.2 V demanded; the peak-current window at rest clips it (LIMIT_CURRENT_PEAK)
-    assert d.main_voltage_v == pytest.approx(-(S.main_current_peak_a - S.main_current_margin_a)
-                                             * S.motor_resistance_ohm)
+    assert d.main_voltage_v == pytest.approx(-(S.limits.main_current_peak_a - S.limits.main_current_margin_a)
+                                             * S.winch.resistance_ohm)
     assert pm.limit_flags & L.LIMIT_CURRENT_PEAK
     d = pm.update(100.1 + 5, state(t=105.1, length=140.0, speed=-5.0), glider(t=105.1, alt=20.0))
-    assert d.main_voltage_v == pytest.approx(-24.0) and d.pitch_setpoint_rad == S.pitch_launch_rad
+    assert d.main_voltage_v == pytest.approx(-24.0) and d.pitch_setpoint_rad == S.launch.pitch_rad
 
 
 def test_launch_then_auto_when_done():
@@ -100,7 +101,7 @@ def test_deploy_uses_figure_10_8_and_stop_ramps_from_last_voltage():
     assert pm.request_mode(P.MODE_DEPLOY)[0]
     k = S.winch_ratio_per_m
     d = pm.update(0.02, state(t=0.02, speed=400.0 / k), glider(t=0.02))
-    i_set = S.deploy_current_a
+    i_set = S.cycle.deploy_current_a
     assert d.main_voltage_v == pytest.approx(0.0491 * 400 - i_set * 0.177)
     assert d.pitch_setpoint_rad == pytest.approx(math.radians(20))
     assert pm.request_mode(P.MODE_STOP)[0]
@@ -117,9 +118,9 @@ def test_integrators_reset_on_every_mode_change():
     assert pm.request_mode(P.MODE_RETRIEVE)[0]
     for i in range(1, 30):
         pm.update(i * 0.02, state(t=i * 0.02, speed=-2.0, current=-2.0, storage_current=0.0), glider(t=i * 0.02))
-    assert pm.retrieve_loop.pi.integral != 0.0 and pm.storage_loop.pi.integral != 0.0
+    assert pm.drives.retrieve_loop.pi.integral != 0.0 and pm.drives.storage_loop.pi.integral != 0.0
     assert pm.request_mode(P.MODE_DEPLOY)[0]
-    assert pm.retrieve_loop.pi.integral == 0.0 and pm.storage_loop.pi.integral == 0.0
+    assert pm.drives.retrieve_loop.pi.integral == 0.0 and pm.drives.storage_loop.pi.integral == 0.0
     assert pm.time_in_mode_s == 0.0
 
 
@@ -145,7 +146,7 @@ def test_auto_relay_switches_and_counts_cycles():
     assert c['cable_max_m'] >= 300.0 and c['cable_min_m'] <= 200.0
     assert c['duration_s'] == pytest.approx(40.0, abs=0.2)
     assert c['mech_energy_j'] == pytest.approx(100 * 5 * 20 - 20 * 5 * 20, rel=0.02)
-    assert set(pitches) == {S.pitch_deploy_rad, S.pitch_retrieve_rad}
+    assert set(pitches) == {S.cycle.pitch_deploy_rad, S.cycle.pitch_retrieve_rad}
     assert len(pm.status()["cycles"]) == 3
 
 
@@ -174,7 +175,7 @@ def test_link_lost_holds_retrieve_current():
     assert pm.mode == P.MODE_FAULT and 'link lost' in pm.reason
     w = S.winch_ratio_per_m * 3.0
     assert d.main_voltage_v == pytest.approx(0.0491 * w - 5 * 0.177)   # retrieve law at -5 A
-    assert d.pitch_setpoint_rad == S.pitch_retrieve_rad
+    assert d.pitch_setpoint_rad == S.cycle.pitch_retrieve_rad
     d = pm.update(0.06, state(t=0.06, speed=3.0), glider(t=0.06), driver_faults=2)   # e-stop on top
     assert 'driver fault' in pm.reason
 
@@ -201,30 +202,31 @@ def test_a_glider_pulling_past_hard_max_is_flown_nose_down_in_any_flying_mode():
         pm = machine(length=290.0)
         assert pm.request_mode(mode)[0]
         d = pm.update(0.02, state(t=0.02, length=455.0, speed=1.5), glider(t=0.02))   # reel-in, still paying out
-        assert d.pitch_setpoint_rad == pytest.approx(S.cable_overrun_pitch_rad)
-        assert 'past cable_hard_max_m 450 m and paying out: nose down' in pm.reason
+        assert d.pitch_setpoint_rad == pytest.approx(S.limits.cable_overrun_pitch_rad)
+        assert 'past limits.cable_hard_max_m 450 m and paying out: nose down' in pm.reason
         assert pm.limit_flags & L.LIMIT_CABLE_MAX
         d = pm.update(0.04, state(t=0.04, length=455.0, speed=-1.0), glider(t=0.04))  # coming back: its own pitch
-        assert d.pitch_setpoint_rad > S.cable_overrun_pitch_rad
+        assert d.pitch_setpoint_rad > S.limits.cable_overrun_pitch_rad
 
 
 def test_a_ramped_fault_flies_the_glider_as_a_kite_on_the_stopped_winch():
     pm = machine()
-    assert pm.update(0.02, state(t=0.02), glider(t=0.02)).pitch_setpoint_rad == pytest.approx(S.pitch_retrieve_rad)
+    assert pm.update(0.02, state(t=0.02),
+                     glider(t=0.02)).pitch_setpoint_rad == pytest.approx(S.cycle.pitch_retrieve_rad)
     assert pm.request_mode(P.MODE_AUTO)[0]
     pm.update(0.04, state(t=0.04, speed=3.0), glider(t=0.04))
     d = pm.update(0.06, state(t=0.06, speed=3.0), glider(t=0.06), driver_faults=4)    # MAIN_OVERCURRENT
     assert pm.mode == P.MODE_FAULT and 'driver fault' in pm.reason
-    assert d.pitch_setpoint_rad == pytest.approx(S.pitch_hold_rad)
-    assert S.pitch_hold_rad == pytest.approx(math.radians(10.0))
+    assert d.pitch_setpoint_rad == pytest.approx(S.reactions.pitch_hold_rad)
+    assert S.reactions.pitch_hold_rad == pytest.approx(math.radians(10.0))
     # on the ground it stays there: the low retrieve pitch, not a kite's
     d = pm.update(0.08, state(t=0.08), glider(t=0.08, alt=0.3), driver_faults=4)
-    assert pm.mode == P.MODE_FAULT and d.pitch_setpoint_rad == pytest.approx(S.pitch_retrieve_rad)
+    assert pm.mode == P.MODE_FAULT and d.pitch_setpoint_rad == pytest.approx(S.cycle.pitch_retrieve_rad)
 
 
 def test_a_raw_reading_past_the_set_point_gives_a_command_between_ticks_and_the_tick_keeps_it():
-    R = S.motor_resistance_ohm
-    peak = S.main_current_peak_a - S.main_current_margin_a
+    R = S.winch.resistance_ohm
+    peak = S.limits.main_current_peak_a - S.limits.main_current_margin_a
     pm = machine()
     assert pm.on_raw_reading(0.01, -30.0, 4.0) is None                 # STOP: the guard does not act
     assert pm.request_mode(P.MODE_AUTO)[0]
@@ -251,18 +253,18 @@ def test_arm_only_after_accepted_request():
 def test_adaptive_reel_out_law_is_c_v_squared():
     pm = machine(length=210.0)
     assert pm.request_mode(P.MODE_ADAPTIVE)[0]
-    kkt = S.winch_ratio_per_m * S.motor_k_t_nm_per_a
+    kkt = S.winch_ratio_per_m * S.winch.k_t_nm_per_a
     for i, speed in enumerate([2.0] * 10 + [3.0] * 10):
         t = 0.02 * (i + 1)
         d = pm.update(t, state(t=t, length=220.0, speed=speed), glider(t=t, airspeed=22.0, alt=100.0))
         if i in (9, 19):
-            want = S.adaptive_tension_per_speed2 * speed ** 2 / kkt        # |i| = c v^2 / (k K_t)
-            assert pm.deploy_current_now_a == pytest.approx(want)
+            want = S.adaptive.tension_per_speed2 * speed ** 2 / kkt        # |i| = c v^2 / (k K_t)
+            assert pm.cycle.now.deploy_current_a == pytest.approx(want)
             omega = S.winch_ratio_per_m * speed                           # and Figure 10.8 makes it
             assert d.main_voltage_v == pytest.approx(0.0491 * omega - 0.177 * want)
     # at rest the law asks for the least current, never zero and never above the peak
     pm.update(1.0, state(t=1.0, length=220.0, speed=0.0), glider(t=1.0))
-    assert pm.deploy_current_now_a == S.adaptive_min_current_a
+    assert pm.cycle.now.deploy_current_a == S.adaptive.min_current_a
 
 
 def test_adaptive_reel_in_brakes_first_then_holds_speed_and_trims_pitch():
@@ -276,16 +278,17 @@ def test_adaptive_reel_in_brakes_first_then_holds_speed_and_trims_pitch():
     t += 0.02
     d = pm.update(t, state(t=t, length=301.0, speed=3.0), glider(t=t))
     # braking at the peak set-point (the limits keep main_current_margin_a under the driver's trip)
-    assert d.main_voltage_v == pytest.approx(0.0491 * w - 0.177 * (S.main_current_peak_a - S.main_current_margin_a))
+    peak_set_a = S.limits.main_current_peak_a - S.limits.main_current_margin_a
+    assert d.main_voltage_v == pytest.approx(0.0491 * w - 0.177 * peak_set_a)
     # reeling in slower than the target: the speed loop raises the current; high tension lowers the pitch
     pitches, currents = [], []
     for _ in range(100):
         t += 0.02
         pm.update(t, state(t=t, length=250.0, speed=-1.0, tension=40.0), glider(t=t))
         pitches.append(pm.adaptive.pitch_in_rad)
-        currents.append(pm.retrieve_current_now_a)
-    assert currents[-1] == S.adaptive_reel_in_current_max_a
-    assert pitches[-1] < pitches[0] < S.adaptive_pitch_retrieve_rad
+        currents.append(pm.cycle.now.retrieve_current_a)
+    assert currents[-1] == S.adaptive.reel_in_current_max_a
+    assert pitches[-1] < pitches[0] < S.adaptive.pitch_retrieve_rad
     for _ in range(100):                       # tension below the target: pitch comes back up
         t += 0.02
         pm.update(t, state(t=t, length=250.0, speed=-4.5, tension=2.0), glider(t=t))
@@ -303,7 +306,7 @@ def test_adaptive_spoiler_only_in_its_reel_in_after_the_brake():
     for _ in range(50):                                   # reeling in: out at its slew rate
         t += 0.02
         d = pm.update(t, state(t=t, length=250.0, speed=-4.0, tension=12.0), overhead)
-    assert d.spoiler == pytest.approx(50 * 0.02 * S.adaptive_spoiler_rate_per_s)
+    assert d.spoiler == pytest.approx(50 * 0.02 * S.spoiler.rate_per_s)
     assert pm.status()['spoiler'] == d.spoiler
     out = d.spoiler
     t += 0.02
@@ -333,11 +336,11 @@ def test_adaptive_spoiler_retracts_when_the_estimate_goes_stale():
     while pm.mode != P.MODE_FAULT:                        # no new estimate: FAULT after estimate_timeout_s
         t += 0.02
         d = pm.update(t, last, glider(t=t, alt=249.0, airspeed=30.0))
-        assert t - last.t_s < S.estimate_timeout_s + 0.1
+        assert t - last.t_s < S.reactions.estimate_timeout_s + 0.1
     out = d.spoiler
     t += 0.02
     d = pm.update(t, last, glider(t=t, alt=249.0, airspeed=30.0))
-    assert d.spoiler == pytest.approx(out - 0.02 * S.adaptive_spoiler_rate_per_s)   # retracting at its rate
+    assert d.spoiler == pytest.approx(out - 0.02 * S.spoiler.rate_per_s)   # retracting at its rate
     for _ in range(200):
         t += 0.02
         d = pm.update(t, last, glider(t=t, alt=249.0, airspeed=30.0))
@@ -345,23 +348,23 @@ def test_adaptive_spoiler_retracts_when_the_estimate_goes_stale():
 
 
 def test_adaptive_relay_reels_out_to_its_own_length_auto_to_cable_max():
-    s = S.with_values({'adaptive_cable_max_m': 260.0})
+    s = S.with_values({'adaptive.cable_max_m': 260.0})
     for mode, phase, reported in ((P.MODE_ADAPTIVE, PHASE_REEL_IN, 260.0), (P.MODE_AUTO, PHASE_REEL_OUT, 300.0)):
         pm = P.PhaseMachine(s)
         pm.update(0.0, state(length=220.0), glider())
         assert pm.request_mode(mode)[0] and pm.phase == PHASE_REEL_OUT
         pm.update(0.02, state(t=0.02, length=270.0, speed=2.0), glider(t=0.02))
         assert pm.phase == phase and pm.status()['cable_max_m'] == reported
-    with pytest.raises(ValueError, match='adaptive_cable_max_m 460 must be above cable_min_m 200 and not exceed '
-                                         'cable_hard_max_m 450'):
-        S.with_values({'adaptive_cable_max_m': 460.0})
+    with pytest.raises(ValueError, match='adaptive.cable_max_m 460 must be above cycle.cable_min_m 200 and not exceed '
+                                         'limits.cable_hard_max_m 450'):
+        S.with_values({'adaptive.cable_max_m': 460.0})
 
 
 def test_adaptive_pitch_is_slew_limited():
     pm = machine(length=210.0)
     assert pm.request_mode(P.MODE_ADAPTIVE)[0]
     d = pm.update(0.02, state(t=0.02, length=220.0, speed=1.0), glider(t=0.02))   # reel-out, glider at 0 rad
-    step = S.adaptive_pitch_rate_rad_per_s * 0.02
+    step = S.adaptive.pitch_rate_rad_per_s * 0.02
     assert d.pitch_setpoint_rad == pytest.approx(step)           # from the glider's own pitch toward 27 deg
     for i in range(2, 12):
         d = pm.update(0.02 * i, state(t=0.02 * i, length=220.0, speed=1.0), glider(t=0.02 * i))
@@ -377,16 +380,16 @@ def test_adaptive_pitch_comes_down_when_airspeed_is_low():
         for i in range(1, 400):        # 8 s: the slew has arrived
             d = pm.update(0.02 * i, state(t=0.02 * i, length=220.0, speed=1.0), glider(t=0.02 * i, airspeed=va))
         pm.last = d
-    guard = S.adaptive_airspeed_gain_rad_per_mps * (S.adaptive_min_airspeed_mps - 16.0)
-    assert fast.last.pitch_setpoint_rad == pytest.approx(S.adaptive_pitch_deploy_rad)
-    assert slow.last.pitch_setpoint_rad == pytest.approx(S.adaptive_pitch_deploy_rad - guard)
+    guard = S.adaptive.airspeed_gain_rad_per_mps * (S.adaptive.min_airspeed_mps - 16.0)
+    assert fast.last.pitch_setpoint_rad == pytest.approx(S.adaptive.pitch_deploy_rad)
+    assert slow.last.pitch_setpoint_rad == pytest.approx(S.adaptive.pitch_deploy_rad - guard)
 
 
 def test_settings_refuse_bad_values_with_reason():
-    with pytest.raises(ValueError, match='cable_min_m 300 must be below cable_max_m 200'):
-        S.with_values({'cable_min_m': 300.0, 'cable_max_m': 200.0})
-    with pytest.raises(ValueError, match="'deploy_current_a' = 99.0 is out of range"):
-        S.with_values({'deploy_current_a': 99})
+    with pytest.raises(ValueError, match='cycle.cable_min_m 300 must be below cycle.cable_max_m 200'):
+        S.with_values({'cycle.cable_min_m': 300.0, 'cycle.cable_max_m': 200.0})
+    with pytest.raises(ValueError, match="'cycle.deploy_current_a' = 99.0 is out of range"):
+        S.with_values({'cycle.deploy_current_a': 99})
     with pytest.raises(ValueError, match="unknown controller setting 'bogus'"):
         S.with_values({'bogus': 1})
-    assert S.with_values({'pitch_retrieve_deg': -3}).pitch_retrieve_rad == pytest.approx(math.radians(-3))
+    assert S.with_values({'cycle.pitch_retrieve_deg': -3}).cycle.pitch_retrieve_rad == pytest.approx(math.radians(-3))

@@ -3,7 +3,7 @@ electrical power within +-30 % of the thesis's. Batch runs are deterministic, so
 of the whole closed loop: plant, autopilot, sensor models, estimator and controller."""
 import pytest
 
-from kite_control.batch import run
+from kite_tools.batch import run
 
 ROWS = [('thesis-6.2', 70), ('thesis-6.4c', 80), ('thesis-6.5b', 37), ('thesis-6.5e', 121)]  # elec W
 

@@ -8,12 +8,12 @@ import math
 
 import pytest
 
-from kite_control.batch import MODES, TELEMETRY_PERIOD_S, _estimator, controller_settings
 from kite_control.control import phases as P
 from kite_control.control.phases import GliderInfo
 from kite_control.estimation.base import SensorSample
 from kite_sim.plant import Plant
 from kite_sim.scenario import load_scenario
+from kite_tools.batch import MODES, TELEMETRY_PERIOD_S, _estimator, controller_settings
 from kite_winch_driver.safety import Safety, fault_names
 
 

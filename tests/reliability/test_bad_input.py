@@ -18,7 +18,7 @@ pytestmark = pytest.mark.integration
 PARAMS = {
     'sim': ('kite_sim', 'late_threshold_s', 5.0),
     'winch_driver': ('kite_winch_driver', 'watchdog_timeout_s', 5.0),
-    'estimator': ('kite_control', 'gear_ratio', 500.0),
+    'estimator': ('kite_control', 'winch.gear_ratio', 500.0),
     'controller': ('kite_control', 'status_rate_hz', 1000.0),
     'mavlink_bridge': ('kite_control', 'heartbeat_timeout_s', 99.0),
     'recorder': ('kite_control', 'flush_period_s', 5.0),

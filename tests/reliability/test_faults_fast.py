@@ -16,7 +16,7 @@ def graph(tmp_path):
     # None of these faults is a late estimate, so a test machine's scheduling hiccup must not pass for
     # one: the controller gets 1.5 s of staleness instead of the field's 0.5 s (the estimator-kill case,
     # which measures that timeout, runs with the default in the soak part).
-    g = Graph(str(tmp_path), controller_args=['-p', 'estimate_timeout_s:=1.5']).start()
+    g = Graph(str(tmp_path), controller_args=['-p', 'reactions.estimate_timeout_s:=1.5']).start()
     try:
         yield g
     finally:

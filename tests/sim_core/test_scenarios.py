@@ -30,9 +30,9 @@ def test_thesis_rows_carry_their_table_6_4_settings(name, row):
     wind, gear, retrieve, deploy, pitch = row
     assert sc.get('wind.speed_mps') == wind
     assert sc.winch_params().gear_ratio == pytest.approx(gear, abs=0.01)
-    assert sc.controller['retrieve_current_a'] == retrieve
-    assert sc.controller['deploy_current_a'] == deploy
-    assert sc.controller['retrieve_pitch_deg'] == pitch
+    assert sc.controller['cycle']['retrieve_current_a'] == retrieve
+    assert sc.controller['cycle']['deploy_current_a'] == deploy
+    assert sc.controller['cycle']['pitch_retrieve_deg'] == pitch
 
 
 def test_required_keys_exist_with_units():
@@ -48,11 +48,11 @@ def test_required_keys_exist_with_units():
 
 def test_dotted_overrides_change_the_plant():
     sc = load_scenario('baseline', ['wind.speed_mps=24', 'winch.gear_ratio=belt', 'wind.noise_psd=[0.1, 0, 0]',
-                                    'controller.deploy_current_a=25', 'controller.new.nested=1'])
+                                    'controller.cycle.deploy_current_a=25', 'controller.new.nested=1'])
     assert sc.get('wind.speed_mps') == 24
     assert sc.winch_params().gear_ratio == pytest.approx(GEAR_PRESETS['belt'])
     assert sc.wind_params().noise_psd == (0.1, 0.0, 0.0)
-    assert sc.controller['deploy_current_a'] == 25 and sc.controller['new'] == {'nested': 1}
+    assert sc.controller['cycle']['deploy_current_a'] == 25 and sc.controller['new'] == {'nested': 1}
     assert Plant(sc).wind.ned(0.0)[0] != -24.0   # noise on N
 
 

@@ -77,7 +77,7 @@ def steady_reel_out(scenario: str, pitch_deg: float, seconds: float):
     sc = load_scenario(scenario, ['sim.start=airborne', f'glider.pitch_setpoint_deg={pitch_deg}'])
     plant = Plant(sc)
     w = sc.winch_params().main
-    i_set = float(sc.controller['deploy_current_a'])
+    i_set = float(sc.controller['cycle']['deploy_current_a'])
 
     def tick():
         tr = plant.truth()

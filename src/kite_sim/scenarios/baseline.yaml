@@ -18,11 +18,12 @@ glider:
   pitch_setpoint_deg: 5
 controller:
   mode: auto
-  deploy_current_a: 15    # the controller's default: at 20 A this winch holds the glider at its 0 V point
-  retrieve_current_a: 5
-  storage_current_a: 4
-  deploy_pitch_deg: 20
-  retrieve_pitch_deg: 1
-  min_cable_m: 80
-  max_cable_m: 160
+  cycle:
+    deploy_current_a: 15    # the controller's default: at 20 A this winch holds the glider at its 0 V point
+    retrieve_current_a: 5
+    storage_current_a: 4
+    pitch_deploy_deg: 20
+    pitch_retrieve_deg: 1
+    cable_min_m: 80
+    cable_max_m: 160
 estimator: lag

@@ -22,11 +22,12 @@ glider:
   pitch_setpoint_deg: 8
 controller:
   mode: auto
-  deploy_current_a: 20
-  retrieve_current_a: 5
-  storage_current_a: 4
-  deploy_pitch_deg: 20
-  retrieve_pitch_deg: 1
-  min_cable_m: 80
-  max_cable_m: 160
+  cycle:
+    deploy_current_a: 20
+    retrieve_current_a: 5
+    storage_current_a: 4
+    pitch_deploy_deg: 20
+    pitch_retrieve_deg: 1
+    cable_min_m: 80
+    cable_max_m: 160
 estimator: kalman

@@ -22,17 +22,19 @@ glider:
   pitch_setpoint_deg: 20
 controller:
   mode: auto
-  deploy_current_a: 25
-  retrieve_current_a: 3
-  storage_current_a: 0
-  # the thesis's Chapter 6 runs held 20-25 A through minutes-long reel-outs, so its model did not
-  # enforce the 12.5 A continuous rating (Table 6.3); our rms limit would cut AUTO to 12.5 A after
-  # ~7 min (measured in a 600 s run): off here, as there (the peak limit stays)
-  main_current_cont_a: 29
-  deploy_pitch_deg: 20
-  retrieve_pitch_deg: -3
-  min_cable_m: 80
-  max_cable_m: 160
+  cycle:
+    deploy_current_a: 25
+    retrieve_current_a: 3
+    storage_current_a: 0
+    pitch_deploy_deg: 20
+    pitch_retrieve_deg: -3
+    cable_min_m: 80
+    cable_max_m: 160
+  limits:
+    # the thesis's Chapter 6 runs held 20-25 A through minutes-long reel-outs, so its model did not
+    # enforce the 12.5 A continuous rating (Table 6.3); our rms limit would cut AUTO to 12.5 A within
+    # a 600 s run: off here, as there (the peak limit stays)
+    main_current_cont_a: 29
   thesis_mech_w: 130
   thesis_elec_w: 80
 estimator: lag

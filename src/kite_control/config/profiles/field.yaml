@@ -1,6 +1,16 @@
 # kite up --profile field: the real winch (Phidgets + Sabertooth) and the MP2028 over a serial radio.
 # Serials, channels and pulse limits are the thesis's prototype (8.7, Appendix 1); check them on the day.
 description: field prototype; driver on the phidget backend, bridge on the autopilot's radio
+# The winch, once for every node (their winch.* parameters; a belt-gear day changes gear_ratio here only)
+winch:
+  gear_ratio: 3.4285714285714284        # 48/14 chain (belt 60/18 = 3.3333, second field day 2.0)
+  capstan_radius_m: 0.021               # thesis 8.7 (0.022 in eq 10.1)
+  resistance_ohm: 0.177                 # Table 5.2, eq 8.3
+  k_e_vs_per_rad: 0.0491                # eq 9.4
+  k_t_nm_per_a: 0.0491                  # eq 9.5
+  inertia_kgm2: 0.00067                 # Table 5.2
+  friction_nms_per_rad: 0.00027         # Table 5.2
+  counts_per_rev: 4096                  # 1024-cycle quadrature encoder (1047)
 nodes:
   - name: winch_driver
     package: kite_winch_driver

@@ -3,6 +3,10 @@
 # kite up adds: --record DIR (recorder.output_dir), --console-port P (console.port),
 # --mode auto|adaptive (sim.start_airborne, controller.start_mode), --set NODE.PARAM=VALUE.
 description: simulated winch, glider and autopilot; driver on the sim backend
+# The winch, once for every node (their winch.* parameters): the baseline scenario's chain gear
+winch:
+  gear_ratio: 3.4285714285714284        # 48/14 chain
+  capstan_radius_m: 0.021
 nodes:
   - name: sim
     package: kite_sim

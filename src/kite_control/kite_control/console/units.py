@@ -13,9 +13,12 @@ _SUFFIXES = (
 
 
 def split_unit(name: str) -> Tuple[str, str]:
-    """'deploy_current_a' -> ('deploy current', 'A'); a name without a known suffix has unit ''."""
-    base = name.rsplit('.', 1)[-1]
-    for suffix, unit in _SUFFIXES:
+    """'deploy_current_a' -> ('deploy current', 'A'), 'launch.time_s' -> ('time (launch)', 's'); a name without
+    a known suffix has unit ''."""
+    group, _, base = name.rpartition('.')
+    label, unit = base.replace('_', ' '), ''
+    for suffix, u in _SUFFIXES:
         if base.endswith(suffix) and len(base) > len(suffix):
-            return base[:-len(suffix)].replace('_', ' '), unit
-    return base.replace('_', ' '), ''
+            label, unit = base[:-len(suffix)].replace('_', ' '), u
+            break
+    return (f'{label} ({group})' if group else label), unit

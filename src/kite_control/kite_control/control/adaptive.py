@@ -14,7 +14,7 @@ target tension — lower pitch when the tension is higher (stronger wind), highe
 toward slack; the trimmed pitch carries over to the next cycle. Near the ground the pitch is
 raised in proportion.
 A spoiler keeps the reel-in from carrying the glider over the winch (spoiler.py, thesis 5.3).
-Reel-out length: ADAPTIVE's relay reels out to adaptive_cable_max_m (longer than AUTO's 160 m in the
+Reel-out length: ADAPTIVE's relay reels out to adaptive.cable_max_m (longer than AUTO's 160 m in the
 thesis scenarios: the turns are where the cycle loses, so fewer turns per metre of reel-out).
 Wind is estimated from the autopilot's airspeed and the reel speed (WindEstimate), for the
 reel-out pitch schedule and the status.
@@ -26,7 +26,8 @@ from typing import Optional
 
 from kite_control.control.glider import GliderInfo
 from kite_control.control.pi import PI
-from kite_control.control.settings import ControllerSettings
+from kite_control.control.settings import AdaptiveSettings, CycleSettings, LimitSettings
+from kite_model.winch_settings import WinchSettings
 
 WIND_REF_MPS = 22.0   # the schedules' reference wind (the thesis's baseline)
 
@@ -59,59 +60,78 @@ class WindEstimate:
 
 
 class AdaptivePolicy:
-    def __init__(self, settings: ControllerSettings):
-        self.s = settings
-        self.wind = WindEstimate(settings.adaptive_wind_default_mps)
-        self.reel_in_loop = PI(settings.adaptive_speed_kp_a_per_mps, settings.adaptive_speed_ki_a_per_m,
-                               settings.adaptive_min_current_a, settings.adaptive_reel_in_current_max_a)
-        self.pitch_in_rad = settings.adaptive_pitch_retrieve_rad
+    def __init__(self, adaptive: AdaptiveSettings, winch: WinchSettings, limits: LimitSettings,
+                 cycle: CycleSettings):
+        self.s, self.winch, self.limits = adaptive, winch, limits
+        self.pitch_max_rad = cycle.pitch_deploy_rad      # the reel-in trim never pitches above AUTO's reel-out
+        self.wind = WindEstimate(adaptive.wind_default_mps)
+        self.reel_in_loop = PI(adaptive.speed_kp_a_per_mps, adaptive.speed_ki_a_per_m,
+                               adaptive.min_current_a, adaptive.reel_in_current_max_a)
+        self.pitch_in_rad = adaptive.pitch_retrieve_rad
         self.target_speed_mps = 0.0
 
     def start_phase(self) -> None:
         """Every phase change restarts the speed loop (10.3.3); the learned reel-in pitch is kept."""
-        self.reel_in_loop.reset(self.s.adaptive_min_current_a)
+        self.reel_in_loop.reset(self.s.min_current_a)
 
     def reel_out_current_a(self, cable_speed_mps: float) -> float:
-        """|i| = c v^2 / (k K_t): the tension-speed law that holds Loyd's ratio in any wind."""
-        s = self.s
+        """|i| = c v^2 / (k K_t) (eq 3.24 at steady speed): the tension-speed law that holds Loyd's ratio in any
+        wind."""
+        s, w = self.s, self.winch
         v = max(0.0, cable_speed_mps)
         self.target_speed_mps = v
-        i = s.adaptive_tension_per_speed2 * v * v / (s.winch_ratio_per_m * s.motor_k_t_nm_per_a)
-        return max(s.adaptive_min_current_a, min(s.main_current_peak_a, i))
+        i = s.tension_per_speed2 * v * v / (w.winch_ratio_per_m * w.k_t_nm_per_a)
+        return max(s.min_current_a, min(self.limits.main_current_peak_a, i))
 
     def reel_in_current_a(self, cable_speed_mps: float, battery_voltage_v: float, dt_s: float) -> float:
         """Speed loop: more reel-in current while slower than the target speed (speeds negative)."""
-        s = self.s
-        v_battery = battery_voltage_v if battery_voltage_v > 1.0 else s.main_voltage_max_v
-        v_max = 0.9 * min(v_battery, s.main_voltage_max_v) / (s.motor_k_e_vs_per_rad * s.winch_ratio_per_m)
-        self.target_speed_mps = -min(s.adaptive_reel_in_speed_mps, v_max)
+        s, w, v_lim = self.s, self.winch, self.limits.main_voltage_max_v
+        v_battery = battery_voltage_v if battery_voltage_v > 1.0 else v_lim
+        v_max = 0.9 * min(v_battery, v_lim) / (w.k_e_vs_per_rad * w.winch_ratio_per_m)
+        self.target_speed_mps = -min(s.reel_in_speed_mps, v_max)
         return self.reel_in_loop.update(cable_speed_mps - self.target_speed_mps, dt_s)
 
     def trim_reel_in_pitch(self, tension_n: float, glider: Optional[GliderInfo], dt_s: float) -> float:
         """Integral trim of the reel-in pitch: down while the tension is above its target, up while below
         (a spoiled wing that sinks faster than the drum reels in unloads the tether)."""
         s = self.s
-        self.pitch_in_rad -= s.adaptive_pitch_gain_rad_per_ns * (tension_n - s.adaptive_retrieve_tension_n) * dt_s
-        self.pitch_in_rad = max(s.adaptive_pitch_min_rad, min(s.pitch_deploy_rad, self.pitch_in_rad))
+        self.pitch_in_rad -= s.pitch_trim_rad_per_n_s * (tension_n - s.retrieve_tension_n) * dt_s
+        self.pitch_in_rad = max(s.pitch_min_rad, min(self.pitch_max_rad, self.pitch_in_rad))
         p = self.pitch_in_rad
-        if glider is not None and glider.relative_altitude_m < s.adaptive_min_altitude_m:
-            p += math.radians(1.0) * (s.adaptive_min_altitude_m - glider.relative_altitude_m)
-        return max(s.adaptive_pitch_min_rad, min(s.pitch_deploy_rad, p))
+        if glider is not None and glider.relative_altitude_m < s.min_altitude_m:
+            p += math.radians(1.0) * (s.min_altitude_m - glider.relative_altitude_m)
+        return max(s.pitch_min_rad, min(self.pitch_max_rad, p))
 
     def airspeed_guard(self, pitch_rad: float, glider: Optional[GliderInfo]) -> float:
-        """Lower the pitch set-point while the airspeed is below adaptive_min_airspeed_mps: a pitch-up
-        at the reel-in -> reel-out turn trades the glider's speed for height (measured: 24 -> 12 m/s in
-        3 s, a stall), and below 15 m/s the aero model (and the glider) stall."""
+        """Lower the pitch set-point while the airspeed is below min_airspeed_mps: a pitch-up at the
+        reel-in -> reel-out turn trades the glider's speed for height, and below 15 m/s it stalls."""
         s = self.s
         if glider is None or not glider.link_ok or glider.airspeed_mps <= 0.0:
             return pitch_rad
-        deficit = s.adaptive_min_airspeed_mps - glider.airspeed_mps
+        deficit = s.min_airspeed_mps - glider.airspeed_mps
         if deficit <= 0.0:
             return pitch_rad
-        return max(s.adaptive_pitch_min_rad, pitch_rad - s.adaptive_airspeed_gain_rad_per_mps * deficit)
+        return max(s.pitch_min_rad, pitch_rad - s.airspeed_gain_rad_per_mps * deficit)
 
     def pitch_out_rad(self) -> float:
         s = self.s
-        p = s.adaptive_pitch_deploy_rad + s.adaptive_pitch_deploy_slope_rad_per_mps * (self.wind.wind_mps
-                                                                                     - WIND_REF_MPS)
-        return max(s.adaptive_pitch_min_rad, min(0.6, p))
+        p = s.pitch_deploy_rad + s.pitch_deploy_slope_rad_per_mps * (self.wind.wind_mps - WIND_REF_MPS)
+        return max(s.pitch_min_rad, min(0.6, p))
+
+
+class PitchSlew:
+    """ADAPTIVE's pitch set-point slew-limited: a step unloads the tether faster than the drum stops (thesis 4.3:
+    pitch inputs changed "smoothly and sufficiently slowly"). A mode's first step starts from the glider's pitch."""
+
+    def __init__(self, rate_rad_per_s: float):
+        self.rate = rate_rad_per_s
+        self.base: Optional[float] = None
+
+    def start(self, glider: Optional[GliderInfo]) -> None:
+        self.base = glider.pitch_rad if glider is not None else None
+
+    def step(self, pitch: float, last_pitch: float, dt: float) -> float:
+        step = self.rate * dt
+        last = last_pitch if self.base is None else self.base
+        self.base = None
+        return min(last + step, max(last - step, pitch))

@@ -6,11 +6,11 @@ Each rule clips the main drive voltage through the steady motor equation i = (V 
 - cable at the hard minimum and reeling in: no reel-in torque (V >= K_e*omega);
 - while flying, never less pull than the tension margin: the current stays at or below
   -margin/(k*K_t) (eq 3.24 at steady speed), so slack is taken up and unloaded cable is not paid
-  out (a rule that instead stopped the drum in slack left the tether slack for minutes: measured);
+  out (stopping the drum in slack instead leaves the tether slack);
 - peak current: a set-point main_current_margin_a below main_current_peak_a (the driver trips at its own
   29 A after a few readings, so the controller must never be the one to cross it), the back emf taken
-  at the motor speed predicted limit_speed_lead_s ahead from the estimated acceleration (the
-  estimate lags the drum: measured 0.17 m/s at 1.3 m/s^2, i.e. ~1 A of error per 0.1 s of lag);
+  at the motor speed predicted speed_lead_s ahead from the estimated acceleration (the estimate lags
+  the drum: ~1 A of error per 0.1 s of lag);
 - the continuous rating as an rms (I^2 t) filter of the measured current, held main_current_cont_margin_a under it
   (the driver's I^2 t trips at the rating);
 - voltage: never beyond the drive limit nor the battery voltage.
@@ -19,9 +19,9 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass
-from typing import Optional, Tuple
+from typing import List, Optional, Tuple
 
-from kite_control.control.settings import ControllerSettings
+from kite_control.control.settings import LimitSettings
 from kite_model.contract import (  # noqa: F401 (the flags, for the callers of this module)
     LIMIT_CABLE_BREAK,
     LIMIT_CABLE_MAX,
@@ -35,6 +35,7 @@ from kite_model.contract import (  # noqa: F401 (the flags, for the callers of t
     LIMIT_TENSION_LOW,
     LIMIT_VOLTAGE,
 )
+from kite_model.winch_settings import WinchSettings
 
 GUARD_RATE_WINDOW_S = 0.05   # the raw back emf's rate: over this long (+-0.1 V noise: +-4 V/s)
 GUARD_STEP_V = 1.0           # an applied voltage step larger than this: the reading's emf uses the voltage before it
@@ -55,55 +56,55 @@ class LimitInput:
 
 
 class Limits:
-    def __init__(self, settings: ControllerSettings):
-        self.settings = settings
+    def __init__(self, limits: LimitSettings, winch: WinchSettings):
+        self.set_settings(limits, winch)
         self.reset()
+
+    def set_settings(self, limits: LimitSettings, winch: WinchSettings) -> None:
+        self.s, self.w = limits, winch
 
     def reset(self) -> None:
         self.mean_square_a2 = 0.0                       # rms filter state of the main current (I^2 t)
         self._raw_emf_v: Optional[float] = None        # back emf of the last raw current reading (guard)
         self._raw_i_a = 0.0                             # and that reading's current
-        self._raw_emf_ahead_v: Optional[float] = None  # and predicted limit_guard_lead_s ahead from its rate
+        self._raw_emf_ahead_v: Optional[float] = None  # and predicted guard_lead_s ahead from its rate
         self._over_t: Optional[float] = None           # time of the last reading past (or heading past) the set-point
         self._last_applied_v: Optional[float] = None
         self._emfs: deque = deque()                     # (t, raw back emf) over GUARD_RATE_WINDOW_S
 
     # ----- the fast inner current loop ---------------------------------------------------------
-    # The window of apply() rests on the estimate, which lags the drum (lag estimator ~110 ms). When the
-    # slack of a reel-in is taken up the drum's speed steps by ~1.5 m/s within one control period
-    # (measured, docs/perf/controller_graph.md): the current leaps past 29 A before the estimate moves.
-    # Each raw reading of the driver (125 Hz) gives the back emf directly, V - R*i (eq 3.25, quasi-static:
-    # L/R ~ 2 ms), so past the set-point the command is re-clamped at once around it, and held so for
-    # limit_guard_hold_s while the estimate catches up.
+    # The window of apply() rests on the estimate, which lags the drum (lag estimator ~110 ms): when the slack
+    # of a reel-in is taken up the drum's speed steps within one control period and the current leaps past
+    # 29 A before the estimate moves. Each raw reading of the driver (125 Hz) gives the back emf directly,
+    # V - R*i (eq 3.25, quasi-static: L/R ~ 2 ms), so past the set-point the command is re-clamped at once
+    # around it, and held so for guard_hold_s while the estimate catches up.
     def observe_raw(self, t_s: float, main_current_a: float, applied_voltage_v: float) -> None:
-        s = self.settings
+        s, r_ohm = self.s, self.w.resistance_ohm
         last_v, self._last_applied_v = self._last_applied_v, applied_voltage_v
         # the driver reports a new voltage before the motor has it: after a step this reading's current still
-        # belongs to the voltage before it (skipping the reading instead left the guard blind through a ramp
-        # of steps, e.g. at a re-arm)
+        # belongs to the voltage before it
         stepped = last_v is not None and abs(applied_voltage_v - last_v) > GUARD_STEP_V
-        emf = (last_v if stepped else applied_voltage_v) - s.motor_resistance_ohm * main_current_a   # eq 3.25
+        emf = (last_v if stepped else applied_voltage_v) - r_ohm * main_current_a   # eq 3.25
         self._emfs.append((t_s, emf))
         while t_s - self._emfs[0][0] > GUARD_RATE_WINDOW_S:
             self._emfs.popleft()
         t0, e0 = self._emfs[0]
         rate = (emf - e0) / (t_s - t0) if t_s - t0 >= 0.5 * GUARD_RATE_WINDOW_S else 0.0
-        self._raw_emf_v, self._raw_emf_ahead_v = emf, emf + rate * s.limit_guard_lead_s
+        self._raw_emf_v, self._raw_emf_ahead_v = emf, emf + rate * s.guard_lead_s
         self._raw_i_a = main_current_a
         # past the set-point now, or heading there within the lead at the voltage applied now
         i_lim = self.current_limit_a()[0]
-        i_ahead = (applied_voltage_v - self._raw_emf_ahead_v) / s.motor_resistance_ohm
+        i_ahead = (applied_voltage_v - self._raw_emf_ahead_v) / r_ohm
         if abs(main_current_a) > i_lim or abs(i_ahead) > i_lim:
             self._over_t = t_s
 
     def guard(self, t_s: float, main_v: float) -> Tuple[float, int]:
         """main_v clamped to the window around the raw back emf while the guard holds; (main_v, LIMIT_* flag)."""
-        s = self.settings
-        if self._over_t is None or self._raw_emf_v is None or t_s - self._over_t > s.limit_guard_hold_s:
+        if self._over_t is None or self._raw_emf_v is None or t_s - self._over_t > self.s.guard_hold_s:
             return main_v, 0
         i_lim, flag = self.current_limit_a()
-        r_i = s.motor_resistance_ohm * i_lim
-        # at the emf now and the emf predicted limit_guard_lead_s ahead (a servo frame plus the latency): the
+        r_i = self.w.resistance_ohm * i_lim
+        # at the emf now and the emf predicted guard_lead_s ahead (a servo frame plus the latency): the
         # prediction may only tighten the window, as in apply()
         emfs = (self._raw_emf_v, self._raw_emf_ahead_v)
         lo, hi = max(emfs) - r_i, min(emfs) + r_i
@@ -118,10 +119,10 @@ class Limits:
         return self.mean_square_a2 ** 0.5
 
     def current_limit_a(self) -> Tuple[float, int]:
-        s = self.settings
+        s = self.s
         peak = max(0.0, s.main_current_peak_a - s.main_current_margin_a)   # the set-point under the trip
-        # and the continuous set-point main_current_cont_margin_a under the rating, where the driver's own I^2 t
-        # trips: at the rating itself the two filters tied and the driver tripped after 57 minutes of soak (measured)
+        # the continuous set-point under the rating, where the driver's own I^2 t trips: at the rating itself
+        # the two filters would tie and the driver trip
         cont = max(0.0, s.main_current_cont_a - s.main_current_cont_margin_a)
         if self.rms_current_a >= cont and cont < peak:
             return cont, LIMIT_CURRENT_CONT
@@ -129,64 +130,78 @@ class Limits:
 
     def observe(self, main_current_a: float, dt_s: float) -> None:
         """First-order rms filter: the motor's thermal state (continuous rating as I^2 t)."""
-        a = min(1.0, dt_s / self.settings.thermal_time_constant_s)
+        a = min(1.0, dt_s / self.s.thermal_time_constant_s)
         self.mean_square_a2 += (main_current_a * main_current_a - self.mean_square_a2) * a
 
     def apply(self, main_v: float, storage_v: float, x: LimitInput) -> Tuple[float, float, int]:
-        s = self.settings
-        flags = 0
-        emf = s.motor_k_e_vs_per_rad * x.motor_speed_radps        # eq 3.25: back emf
+        s, k_e = self.s, self.w.k_e_vs_per_rad
+        emf = k_e * x.motor_speed_radps        # eq 3.25: back emf
         # and at the speed the drum will have when this command acts (the estimate lags)
-        emf_ahead = s.motor_k_e_vs_per_rad * (x.motor_speed_radps + x.motor_accel_radps2 * s.limit_speed_lead_s)
+        emf_ahead = k_e * (x.motor_speed_radps + x.motor_accel_radps2 * s.speed_lead_s)
         i_lim, i_flag = self.current_limit_a()
+        flags = 0
         if x.flying:          # first: the cable-length rules below override it
-            if x.tension_n < s.tension_margin_n:
-                flags |= LIMIT_TENSION_LOW
-            # never less pull than the margin's worth of current (eq 3.24 at steady speed): slack is
-            # taken up, and unloaded cable is not paid out
-            i_floor = s.tension_margin_n / (s.winch_ratio_per_m * s.motor_k_t_nm_per_a)
-            main_v = min(main_v, emf - s.motor_resistance_ohm * i_floor)
-            # a drum still paying out in a reel-in, or into slack (the reel-out -> reel-in turn: the glider
-            # stops pulling within 0.15 s, the drum coasts on): brake it. At the raw back emf or the predicted
-            # one, whichever is lower (the estimate lags ~0.1 s and would brake on past zero into a reel-in
-            # run-away). Measured, docs/perf/controller_graph.md section 7: at the retrieve current alone the
-            # drum paid out 3 m of slack in 1.1 s, then reeled it in 1.6 m/s faster than the glider came: 36 A.
-            emf_now = min(emf, emf_ahead) if self._raw_emf_v is None else min(self._raw_emf_v, emf_ahead)
-            if (x.reel_in or x.tension_n < s.tension_margin_n) and emf_now > 0.0 and s.slack_brake_current_a > 0.0:
-                main_v = min(main_v, emf_now - s.motor_resistance_ohm * min(s.slack_brake_current_a, i_lim))
+            main_v, flags = self._tension_rules(main_v, x, emf, emf_ahead, i_lim)
+        main_v, cable_flags = self._cable_rules(main_v, x, emf, i_lim)
+        lo, hi = self._current_window(x, emf, emf_ahead, i_lim)
+        if main_v < lo or main_v > hi:
+            flags |= i_flag
+            main_v = min(max(main_v, lo), hi)
+        main_v, storage_v, v_flags = self._voltage_rules(main_v, storage_v, x)
+        return main_v, storage_v, flags | cable_flags | v_flags
+
+    def _tension_rules(self, main_v: float, x: LimitInput, emf: float, emf_ahead: float,
+                       i_lim: float) -> Tuple[float, int]:
+        s, w = self.s, self.w
+        flags = LIMIT_TENSION_LOW if x.tension_n < s.tension_margin_n else 0
+        # never less pull than the margin's worth of current (eq 3.24 at steady speed): slack is taken up, and
+        # unloaded cable is not paid out
+        i_floor = s.tension_margin_n / (w.winch_ratio_per_m * w.k_t_nm_per_a)
+        main_v = min(main_v, emf - w.resistance_ohm * i_floor)
+        # a drum still paying out in a reel-in, or into slack (at the reel-out -> reel-in turn the glider stops
+        # pulling within 0.15 s, the drum coasts on): brake it, at the raw back emf or the predicted one,
+        # whichever is lower (the estimate lags and would brake on past zero into a reel-in run-away)
+        emf_now = min(emf, emf_ahead) if self._raw_emf_v is None else min(self._raw_emf_v, emf_ahead)
+        if (x.reel_in or x.tension_n < s.tension_margin_n) and emf_now > 0.0 and s.slack_brake_current_a > 0.0:
+            main_v = min(main_v, emf_now - w.resistance_ohm * min(s.slack_brake_current_a, i_lim))
+        return main_v, flags
+
+    def _cable_rules(self, main_v: float, x: LimitInput, emf: float, i_lim: float) -> Tuple[float, int]:
+        s, flags = self.s, 0
         if x.cable_length_m >= s.cable_hard_max_m:
             flags |= LIMIT_CABLE_MAX
             if x.motor_speed_radps > 0.0:
-                main_v = min(main_v, emf - s.motor_resistance_ohm * i_lim)
+                main_v = min(main_v, emf - self.w.resistance_ohm * i_lim)
         if x.cable_length_m <= s.cable_hard_min_m:
             flags |= LIMIT_CABLE_MIN
             if x.motor_speed_radps <= 0.0:
                 main_v = max(main_v, emf)
-        # the current window holds at the present and at the predicted speed (their intersection): the
-        # prediction may only tighten it, since a window widened along an acceleration the motor itself
-        # drives would feed that acceleration (measured: a drum run away at -30 A on reel-in)
-        # and, once the measured current is already past the set-point, at the back emf the measurement says
-        # (eq 3.25: K_e*omega = V - R*i), which does not wait for the encoder's speed estimate (measured: 0.25 m/s
-        # behind on the loaded laptop, +7 A)
-        r_i = s.motor_resistance_ohm * i_lim
-        emfs = [emf, emf_ahead]
+        return main_v, flags
+
+    def _current_window(self, x: LimitInput, emf: float, emf_ahead: float, i_lim: float) -> Tuple[float, float]:
+        """The voltages that keep the current within i_lim, at the present and the predicted speed (their
+        intersection: a window widened along an acceleration the motor itself drives would feed it) and, once the
+        measured current is past the set-point, at the back emf the measurement says (V - R*i, eq 3.25), which
+        does not wait for the encoder's speed estimate."""
+        r_ohm = self.w.resistance_ohm
+        r_i = r_ohm * i_lim
+        emfs: List[float] = [emf, emf_ahead]
         emf_meas = None
         if self._raw_emf_v is not None:
             # the raw reading's own pair (current, voltage applied with it): the estimate's current is lag-filtered
-            # (50 ms), and its emf with the present voltage was off by R*di, which fed a 120 ms limit cycle of
-            # -8..-30 A after a release in the graph (measured, docs/perf/controller_graph.md section 7)
             if abs(self._raw_i_a) > i_lim:
                 emf_meas = self._raw_emf_v
         elif x.applied_voltage_v is not None and abs(x.main_current_a) > i_lim:
-            emf_meas = x.applied_voltage_v - s.motor_resistance_ohm * x.main_current_a
+            emf_meas = x.applied_voltage_v - r_ohm * x.main_current_a
         if emf_meas is not None:
             emfs.append(emf_meas)
         lo, hi = max(emfs) - r_i, min(emfs) + r_i
         if lo > hi:                       # they disagree by more than the window: trust the measurement
             lo, hi = (emf_meas - r_i, emf_meas + r_i) if emf_meas is not None else (0.5 * (emf + emf_ahead),) * 2
-        if main_v < lo or main_v > hi:
-            flags |= i_flag
-            main_v = min(max(main_v, lo), hi)
+        return lo, hi
+
+    def _voltage_rules(self, main_v: float, storage_v: float, x: LimitInput) -> Tuple[float, float, int]:
+        s, flags = self.s, 0
         v_max = s.main_voltage_max_v
         if x.battery_voltage_v > 0.0:
             v_max = min(v_max, x.battery_voltage_v)

@@ -21,7 +21,7 @@ import math
 from typing import Optional
 
 from kite_control.control.glider import GliderInfo
-from kite_control.control.settings import ControllerSettings
+from kite_control.control.settings import SpoilerSettings
 
 
 def tether_angle_rad(glider: GliderInfo, cable_length_m: float) -> float:
@@ -30,22 +30,21 @@ def tether_angle_rad(glider: GliderInfo, cable_length_m: float) -> float:
 
 
 class SpoilerLaw:
-    def __init__(self, settings: ControllerSettings):
+    def __init__(self, settings: SpoilerSettings):
         self.s = settings
         self.fraction = 0.0
 
     def target(self, glider: Optional[GliderInfo], cable_length_m: float) -> float:
         s = self.s
-        if s.adaptive_spoiler_fraction <= 0.0 or glider is None or not glider.link_ok or cable_length_m <= 1.0:
+        if s.fraction <= 0.0 or glider is None or not glider.link_ok or cable_length_m <= 1.0:
             return 0.0
         theta = tether_angle_rad(glider, cable_length_m)
-        want = s.adaptive_spoiler_fraction + s.adaptive_spoiler_gain_per_rad * (s.adaptive_spoiler_angle_ref_rad
-                                                                                  - theta)
-        cap = s.adaptive_spoiler_per_mps * (glider.airspeed_mps - s.adaptive_spoiler_airspeed_min_mps)
+        want = s.fraction + s.gain_per_rad * (s.angle_ref_rad - theta)
+        cap = s.per_mps * (glider.airspeed_mps - s.airspeed_min_mps)
         return max(0.0, min(1.0, want, cap))
 
     def update(self, reeling_in: bool, glider: Optional[GliderInfo], cable_length_m: float, dt_s: float) -> float:
         want = self.target(glider, cable_length_m) if reeling_in else 0.0
-        step = self.s.adaptive_spoiler_rate_per_s * dt_s
+        step = self.s.rate_per_s * dt_s
         self.fraction = max(self.fraction - step, min(self.fraction + step, want))
         return self.fraction

@@ -166,7 +166,7 @@ class ControllerNode(Node):
     def _autostart(self, ctx: P.Context) -> None:
         mode = START_MODES[self.params['start_mode']]
         g = ctx.glider
-        if g is not None and g.link_ok and ctx.t_s - g.t_s <= self.pm.settings.glider_timeout_s:
+        if g is not None and g.link_ok and ctx.t_s - g.t_s <= self.pm.settings.reactions.glider_timeout_s:
             self._link_since = ctx.t_s if self._link_since is None else self._link_since
             if ctx.t_s - self._link_since < self.params['start_settle_s']:
                 return                  # the autopilot is still taking up our pitch set-point
@@ -201,7 +201,7 @@ class ControllerNode(Node):
             and self.pm.mode not in (P.MODE_STOP, P.MODE_FAULT)
         t_cmd = self._publish(d.main_voltage_v, d.storage_voltage_v, self.pm.arm_wanted(ctx.t_s) or relatch)
         self._cmd_times.append(t_cmd)
-        fresh = ctx.state is not None and t_cmd - ctx.state.t_s < self.pm.settings.estimate_timeout_s
+        fresh = ctx.state is not None and t_cmd - ctx.state.t_s < self.pm.settings.reactions.estimate_timeout_s
         if self._state_stamp_s and fresh:
             self._latency_s.append((t_cmd, t_cmd - self._state_stamp_s))
         # keep only the timing window: memory stays flat over an hour (the cap alone grew 9 MB in 20 min)

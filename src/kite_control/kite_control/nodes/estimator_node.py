@@ -23,26 +23,20 @@ from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from kite_common.drain import drain
 from kite_common.main import run_node
 from kite_common.node_params import ParamTable
-from kite_common.params import ParamSpec
+from kite_common.params import ParamSpec, dataclass_from_values, specs_from_dataclass
 from kite_common.qos import STREAM
 from kite_common.realtime import realtime_spec, request_realtime
 from kite_common.timeutil import stamp_to_s
 from kite_control.estimation import KALMAN_SPECS, LAG_SPECS, make_estimator
 from kite_control.estimation.base import SensorSample, StateEstimate
 from kite_interfaces.msg import WinchSensors, WinchState
-from kite_model.winch import THESIS_WINCH, WinchParams
+from kite_model.phidgets import COUNTS_PER_REV
+from kite_model.winch import WinchParams
+from kite_model.winch_settings import WinchSettings
 
-_M = THESIS_WINCH.main
 WINCH_SPECS = [
     ParamSpec('estimator', 'kalman', 'which estimator: lag (thesis 10.3.6) or kalman', choices=('lag', 'kalman')),
-    ParamSpec('gear_ratio', THESIS_WINCH.gear_ratio, 'GR, motor revs per capstan rev (48/14, 60/18 or 2)', 0.1, 50.0),
-    ParamSpec('capstan_radius_m', THESIS_WINCH.capstan_radius_m, 'capstan radius CR, m', 0.001, 1.0),
-    ParamSpec('main_resistance_ohm', _M.resistance_ohm, 'main motor armature resistance, ohm', 0.001, 10.0),
-    ParamSpec('main_k_e_vs_per_rad', _M.k_e_vs_per_rad, 'main motor back-emf constant, V*s/rad', 1e-4, 10.0),
-    ParamSpec('main_k_t_nm_per_a', _M.k_t_nm_per_a, 'main motor torque constant, N*m/A', 1e-4, 10.0),
-    ParamSpec('main_friction_nms_per_rad', _M.friction_nms_per_rad, 'main motor viscous friction b, N*m*s/rad',
-              0.0, 1.0),
-    ParamSpec('main_inertia_kgm2', _M.inertia_kgm2, 'inertia on the motor shaft J, kg*m^2', 1e-7, 1.0),
+    *specs_from_dataclass(WinchSettings, 'winch.'),     # the winch block every node shares
     realtime_spec(20),
 ]
 SETTING_SPECS = ([dataclasses.replace(s, name='lag.' + s.name) for s in LAG_SPECS]
@@ -86,13 +80,11 @@ class EstimatorNode(Node):
         self.diagnostics = Diagnostics(self, self._report)
 
     def _winch(self) -> WinchParams:
-        p = self.params
-        main = dataclasses.replace(
-            THESIS_WINCH.main, resistance_ohm=p['main_resistance_ohm'], k_e_vs_per_rad=p['main_k_e_vs_per_rad'],
-            k_t_nm_per_a=p['main_k_t_nm_per_a'], friction_nms_per_rad=p['main_friction_nms_per_rad'],
-            inertia_kgm2=p['main_inertia_kgm2'])
-        return dataclasses.replace(THESIS_WINCH, main=main, gear_ratio=p['gear_ratio'],
-                                   capstan_radius_m=p['capstan_radius_m'])
+        w = dataclass_from_values(WinchSettings, self.params.values, 'winch.')
+        if w.counts_per_rev != COUNTS_PER_REV:    # the estimators' encoder model is the 1047's
+            self.get_logger().error(f'winch.counts_per_rev {w.counts_per_rev} is not the {COUNTS_PER_REV} the '
+                                    'estimators model: the cable length and speed will be wrong')
+        return w.params()
 
     def _build(self) -> None:
         kind = self.params['estimator']

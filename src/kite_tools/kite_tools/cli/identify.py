@@ -7,8 +7,8 @@ import json
 import sys
 import time
 
-from kite_control.bag import test_sequence
 from kite_control.bag.storage import BagError
+from kite_tools.analysis import identification_sequence as test_sequence
 
 
 def add_identify_arguments(parser) -> None:
@@ -50,9 +50,9 @@ def run_identify(args) -> int:
     if not args.bag:
         print('kite identify: give a BAG, or --sequence', file=sys.stderr)
         return 2
-    from kite_control.bag.identify import identify
     from kite_control.bag.mcap_reader import open_bag
-    from kite_control.bag.winch_record import record_from_bag
+    from kite_tools.analysis.identify import identify
+    from kite_tools.analysis.winch_record import record_from_bag
     try:
         bag = open_bag(args.bag)
         rec = record_from_bag(bag, False if args.no_load else None)

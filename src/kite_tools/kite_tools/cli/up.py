@@ -16,10 +16,10 @@ import time
 from lifecycle_msgs.msg import Transition
 
 from kite_common.yamlfile import ConfigError
-from kite_control.bringup import processes
-from kite_control.bringup.executables import find_executable
-from kite_control.bringup.options import MODES, RECORDER, OptionError, apply_options, console_url
-from kite_control.bringup.profile import load_profile
+from kite_tools.bringup import processes
+from kite_tools.bringup.executables import find_executable
+from kite_tools.bringup.options import MODES, RECORDER, OptionError, apply_options, console_url
+from kite_tools.bringup.profile import load_profile
 
 
 def add_up_arguments(parser) -> None:
@@ -76,7 +76,7 @@ def run_up(args) -> int:
     except (ConfigError, LookupError, OptionError) as exc:
         print(f'kite up: {exc}', file=sys.stderr)
         return 2
-    from kite_control.bringup.ros_probe import GraphProbe  # rclpy only once the profile is good
+    from kite_tools.bringup.ros_probe import GraphProbe  # rclpy only once the profile is good
     folder = processes.run_folder()
     print(f'kite up: profile {profile.path} ({profile.description}); node logs in {folder}', flush=True)
     signal.signal(signal.SIGTERM, _raise_stop)
@@ -85,7 +85,7 @@ def run_up(args) -> int:
     try:
         probe = GraphProbe()
         for spec in profile.nodes:
-            runs.append(processes.start(spec, exes[spec.name], folder))
+            runs.append(processes.start(spec, exes[spec.name], folder, parameters=profile.parameters_of(spec)))
         missing = probe.wait_for_nodes([n.name for n in profile.nodes], args.startup_timeout)
         if missing:
             print(f'kite up: not on the graph after {args.startup_timeout:.0f} s: {", ".join(missing)}')

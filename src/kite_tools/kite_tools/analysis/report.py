@@ -16,9 +16,9 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from kite_control.bag.decode import Decoder, columns, decoded  # noqa: E402
 from kite_control.bag.mcap_reader import BagReader  # noqa: E402
 from kite_model.contract import FAULT_NAMES, MODE_NAMES, PHASE_REEL_IN, PHASE_REEL_OUT  # noqa: E402
+from kite_tools.analysis.decode import Decoder, columns, decoded  # noqa: E402
 
 PHASE_NAMES = {PHASE_REEL_OUT: 'REEL_OUT', PHASE_REEL_IN: 'REEL_IN'}
 MODE_COLOURS = {'STOP': '#dddddd', 'LAUNCH': '#ffd27f', 'DEPLOY': '#a6dba0', 'RETRIEVE': '#9ecae1',

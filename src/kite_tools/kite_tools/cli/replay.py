@@ -39,16 +39,14 @@ def _qos(offered_text: str):
                       reliability=rel, durability=dur)
 
 
-def run_replay(args) -> int:
-    if args.rate < 0:
-        print(f'kite replay: --rate {args.rate} must be >= 0 (0: as fast as possible)', file=sys.stderr)
-        return 2
+def _chosen_topics(args):
+    """(bag, {topic: info}) to play, or an exit code with the reason printed."""
     try:
         bag = open_bag(args.bag)
         topics = {t.name: t for t in bag.topics()}
     except BagError as exc:
         print(f'kite replay: {exc}', file=sys.stderr)
-        return 2
+        return None, 2
     for p in bag.problems:
         print(f'kite replay: warning: {p}', file=sys.stderr)
     if args.topics:
@@ -56,47 +54,59 @@ def run_replay(args) -> int:
         if unknown:
             print(f'kite replay: not in the bag: {", ".join(unknown)}; it has: {", ".join(sorted(topics))}',
                   file=sys.stderr)
-            return 2
+            return None, 2
         topics = {k: v for k, v in topics.items() if k in args.topics}
     if not any(t.message_count for t in topics.values()):
         print(f'kite replay: {args.bag}: no messages to play', file=sys.stderr)
-        return 1
+        return None, 1
+    return (bag, topics), 0
 
+
+def _publishers(node, topics) -> dict:
+    publishers = {}
+    for name, info in topics.items():
+        try:
+            publishers[name] = node.create_publisher(message_class(info.type), name, _qos(info.offered_qos_profiles))
+        except BagError as exc:
+            print(f'kite replay: skipping {name}: {exc}', file=sys.stderr)
+    return publishers
+
+
+def _wait_for_subscribers(publishers: dict, timeout_s: float, stopping: list) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and not stopping:
+        if all(p.get_subscription_count() > 0 for p in publishers.values()):
+            return
+        time.sleep(0.02)
+
+
+def run_replay(args) -> int:
+    if args.rate < 0:
+        print(f'kite replay: --rate {args.rate} must be >= 0 (0: as fast as possible)', file=sys.stderr)
+        return 2
+    chosen, code = _chosen_topics(args)
+    if chosen is None:
+        return code
+    bag, topics = chosen
     import rclpy
     from rclpy.node import Node
     from rclpy.signals import SignalHandlerOptions
-    from rosgraph_msgs.msg import Clock
     rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
     node = Node('kite_replay')
     stopping = []
     signal.signal(signal.SIGINT, lambda *_: stopping.append(1))
     signal.signal(signal.SIGTERM, lambda *_: stopping.append(1))
-    publishers = {}
     try:
-        for name, info in topics.items():
-            try:
-                cls = message_class(info.type)
-                publishers[name] = node.create_publisher(cls, name, _qos(info.offered_qos_profiles))
-            except BagError as exc:
-                print(f'kite replay: skipping {name}: {exc}', file=sys.stderr)
-        clock_pub = node.create_publisher(Clock, '/clock', 10) if args.clock else None
-        deadline = time.monotonic() + args.wait_for_subscribers
-        while time.monotonic() < deadline and not stopping:
-            if all(p.get_subscription_count() > 0 for p in publishers.values()):
-                break
-            time.sleep(0.02)
+        publishers = _publishers(node, topics)
+        clock = _clock(node) if args.clock else None
+        _wait_for_subscribers(publishers, args.wait_for_subscribers, stopping)
 
         def publish(m):
             pub = publishers.get(m.topic)
             if pub is not None:
                 pub.publish(m.data)
 
-        def clock(ns: int):
-            msg = Clock()
-            msg.clock.sec, msg.clock.nanosec = divmod(ns, 1_000_000_000)
-            clock_pub.publish(msg)
-
-        player = Player(publish, args.rate, clock if clock_pub else None, keep_going=lambda: not stopping)
+        player = Player(publish, args.rate, clock, keep_going=lambda: not stopping)
         print(f'kite replay: {args.bag}: {sum(t.message_count for t in topics.values())} messages on '
               f'{len(publishers)} topics at rate {args.rate:g}{" (loop)" if args.loop else ""}', flush=True)
         stats = player.play(lambda: bag.messages(list(publishers)), loop=args.loop)
@@ -112,3 +122,15 @@ def run_replay(args) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def _clock(node):
+    """/clock at the bag's time, for nodes with use_sim_time."""
+    from rosgraph_msgs.msg import Clock
+    pub = node.create_publisher(Clock, '/clock', 10)
+
+    def clock(ns: int):
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = divmod(ns, 1_000_000_000)
+        pub.publish(msg)
+    return clock

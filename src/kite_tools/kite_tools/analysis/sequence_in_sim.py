@@ -6,9 +6,10 @@ from typing import Tuple
 
 import numpy as np
 
-from kite_control.bag import identify, test_sequence
 from kite_model.phidgets import current_from_1122_ratio, motor_angle_from_counts
 from kite_model.rc_pulse import pulse_from_voltage
+from kite_tools.analysis import identification_sequence as test_sequence
+from kite_tools.analysis import identify
 
 COUNT_RAD = motor_angle_from_counts(1)
 

@@ -22,11 +22,11 @@ from typing import Optional
 
 import numpy as np
 
-from kite_control.bag.decode import Decoder, columns
-from kite_control.bag.identify import WinchRecord, speed_from_angle
 from kite_control.bag.mcap_reader import BagReader
-from kite_control.bag.sim_test import storage_force_per_a
 from kite_control.bag.storage import BagError
+from kite_tools.analysis.decode import Decoder, columns
+from kite_tools.analysis.identify import WinchRecord, speed_from_angle
+from kite_tools.analysis.sequence_in_sim import storage_force_per_a
 
 SENSORS = '/winch/sensors'
 SERVO = '/hw/servo'

@@ -7,11 +7,11 @@ import subprocess
 import tempfile
 import time
 from dataclasses import dataclass
-from typing import Dict, List, Optional
+from typing import Any, Dict, List, Optional
 
 import yaml
 
-from kite_control.bringup.profile import NodeSpec
+from kite_tools.bringup.profile import NodeSpec
 
 
 @dataclass
@@ -25,19 +25,21 @@ class Running:
         return self.proc.poll() is None
 
 
-def params_file(spec: NodeSpec, folder: str) -> str:
+def params_file(spec: NodeSpec, folder: str, parameters: Optional[Dict[str, Any]] = None) -> str:
     path = os.path.join(folder, f'{spec.name}.params.yaml')
     with open(path, 'w', encoding='utf-8') as f:
-        yaml.safe_dump({spec.name: {'ros__parameters': spec.parameters}}, f)
+        yaml.safe_dump({spec.name: {'ros__parameters': spec.parameters if parameters is None else parameters}}, f)
     return path
 
 
-def start(spec: NodeSpec, executable: str, folder: str, extra_env: Optional[Dict[str, str]] = None) -> Running:
+def start(spec: NodeSpec, executable: str, folder: str, extra_env: Optional[Dict[str, str]] = None,
+          parameters: Optional[Dict[str, Any]] = None) -> Running:
     """Start one node in its own session, so the terminal's Ctrl-C reaches only `kite up`,
-    which then stops the nodes in the safe order."""
+    which then stops the nodes in the safe order. parameters: the node's, with the profile's winch block."""
     cmd = [executable, '--ros-args', '-r', f'__node:={spec.name}']
-    if spec.parameters:
-        cmd += ['--params-file', params_file(spec, folder)]
+    params = spec.parameters if parameters is None else parameters
+    if params:
+        cmd += ['--params-file', params_file(spec, folder, params)]
     log_path = os.path.join(folder, f'{spec.name}.log')
     log = open(log_path, 'ab')
     env = dict(os.environ, **(extra_env or {}))

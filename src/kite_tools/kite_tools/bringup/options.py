@@ -1,5 +1,6 @@
 """`kite up` options applied to a loaded profile (plain Python): --record adds the recorder,
---console-port sets the console's port, --mode starts the demo cycle, --set overrides parameters."""
+--console-port sets the console's port, --mode starts the demo cycle, --set overrides parameters
+(--set winch.gear_ratio=2 sets the profile's winch block, for every node)."""
 from __future__ import annotations
 
 import copy
@@ -7,7 +8,7 @@ from typing import Iterable, Optional
 
 import yaml
 
-from kite_control.bringup.profile import NodeSpec, Profile
+from kite_tools.bringup.profile import NodeSpec, Profile, winch_problem
 
 MODES = ('auto', 'adaptive')
 RECORDER = 'recorder'
@@ -55,6 +56,12 @@ def apply_options(profile: Profile, record_dir: Optional[str] = None, console_po
             raise OptionError(f'--mode: profile {p.path} has no controller node')
     for item in sets:
         node, param, value = parse_set(item)
+        if node == 'winch' and not p.has('winch'):     # the profile's winch block: every node's winch.*
+            why = winch_problem(param, value)
+            if why:
+                raise OptionError(f'--set {item!r}: winch.{param}: {why}')
+            p.winch[param] = value
+            continue
         if not p.has(node):
             raise OptionError(f"--set {item!r}: no node '{node}' in the profile; "
                               f"nodes: {', '.join(n.name for n in p.nodes)}")

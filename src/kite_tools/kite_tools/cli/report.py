@@ -14,7 +14,7 @@ def add_report_arguments(parser) -> None:
 
 def run_report(args) -> int:
     from kite_control.bag.mcap_reader import open_bag
-    from kite_control.bag.report import build_report
+    from kite_tools.analysis.report import build_report
     try:
         summary = build_report(open_bag(args.bag), args.out)
     except (BagError, ValueError, OSError) as exc:

@@ -1,14 +1,20 @@
-"""`kite up` profiles: which nodes a graph has, their parameters and the safe shutdown order."""
+"""`kite up` profiles: which nodes a graph has, their parameters and the safe shutdown order.
+
+The `winch:` section (kite_model.winch_settings: gear ratio, capstan radius, motor constants, encoder counts)
+is set once and given to every node as its `winch.*` parameters; a node's own `winch.*` entry wins."""
 from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
 from typing import Any, Dict, List
 
-from kite_common.yamlfile import ConfigError, load_yaml
+from kite_common.params import check, specs_from_dataclass
+from kite_common.yamlfile import ConfigError, YamlDoc, load_yaml
+from kite_model.winch_settings import WinchSettings
 
 NODE_KEYS = {'name', 'package', 'executable', 'lifecycle', 'parameters', 'required'}
-TOP_KEYS = {'description', 'nodes', 'shutdown_order'}
+TOP_KEYS = {'description', 'nodes', 'shutdown_order', 'winch'}
+WINCH_SPECS = {s.name: s for s in specs_from_dataclass(WinchSettings)}
 
 
 @dataclass
@@ -27,12 +33,36 @@ class Profile:
     description: str
     nodes: List[NodeSpec]
     shutdown_order: List[str]
+    winch: Dict[str, Any] = field(default_factory=dict)
 
     def node(self, name: str) -> NodeSpec:
         return next(n for n in self.nodes if n.name == name)
 
     def has(self, name: str) -> bool:
         return any(n.name == name for n in self.nodes)
+
+    def parameters_of(self, spec: NodeSpec) -> Dict[str, Any]:
+        """A node's parameters with the profile's winch block under it (the node's own entries win)."""
+        return {**{f'winch.{k}': v for k, v in self.winch.items()}, **spec.parameters}
+
+
+def winch_problem(key: str, value: Any) -> str:
+    """Why a `winch:` entry is refused ('' if it is good): the key and the range name the parameter."""
+    spec = WINCH_SPECS.get(key)
+    if spec is None:
+        return f"unknown key; allowed: {', '.join(WINCH_SPECS)}"
+    return check(spec, value) or ''
+
+
+def _winch_block(doc: YamlDoc) -> Dict[str, Any]:
+    block = doc.data.get('winch') or {}
+    if not isinstance(block, dict):
+        raise doc.error('winch', f"must be a mapping of {', '.join(WINCH_SPECS)}")
+    for key, value in block.items():
+        why = winch_problem(key, value)
+        if why:
+            raise doc.error(f'winch.{key}', why)
+    return dict(block)
 
 
 def profiles_dir() -> str:
@@ -89,4 +119,4 @@ def load_profile(name_or_path: str) -> Profile:
             raise doc.error(f'shutdown_order.{i}', f"'{name}' is not a node of this profile")
     # Nodes not named in shutdown_order stop after the named ones, in reverse start order.
     order = list(order) + [n for n in reversed(names) if n not in order]
-    return Profile(doc.path, str(doc.data.get('description', '')), nodes, order)
+    return Profile(doc.path, str(doc.data.get('description', '')), nodes, order, _winch_block(doc))

@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 import sys
 
-from kite_control.bringup.executables import find_executable, list_executables
+from kite_tools.bringup.executables import find_executable, list_executables
 
 
 def add_run_arguments(parser) -> None:

@@ -7,13 +7,13 @@ import sys
 
 # subcommand -> module with add_arguments(parser) and run(args) -> int
 SUBCOMMANDS = {
-    'run': ('kite_control.cli.run', 'run one node executable, as `ros2 run PACKAGE EXECUTABLE`'),
-    'nodes': ('kite_control.cli.run', 'list the node executables'),
-    'up': ('kite_control.cli.up', 'bring up the whole graph of a profile (sim or field)'),
-    'sim': ('kite_control.cli.sim', 'headless batch simulation of a scenario (sim, estimator, controller)'),
-    'replay': ('kite_control.cli.replay', 'publish a recorded bag again with its timing'),
-    'report': ('kite_control.cli.report', 'plots and summary of a recorded bag'),
-    'identify': ('kite_control.cli.identify', "the winch's parameters from a recorded test"),
+    'run': ('kite_tools.cli.run', 'run one node executable, as `ros2 run PACKAGE EXECUTABLE`'),
+    'nodes': ('kite_tools.cli.run', 'list the node executables'),
+    'up': ('kite_tools.cli.up', 'bring up the whole graph of a profile (sim or field)'),
+    'sim': ('kite_tools.cli.sim', 'headless batch simulation of a scenario (sim, estimator, controller)'),
+    'replay': ('kite_tools.cli.replay', 'publish a recorded bag again with its timing'),
+    'report': ('kite_tools.cli.report', 'plots and summary of a recorded bag'),
+    'identify': ('kite_tools.cli.identify', "the winch's parameters from a recorded test"),
 }
 
 

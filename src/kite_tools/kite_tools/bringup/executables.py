@@ -6,7 +6,7 @@ from typing import Iterator, Tuple
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
-PACKAGES = ('kite_sim', 'kite_winch_driver', 'kite_control')
+PACKAGES = ('kite_sim', 'kite_winch_driver', 'kite_control', 'kite_tools')
 
 
 def find_executable(package: str, executable: str) -> str:

@@ -3,7 +3,7 @@
     kite sim --scenario thesis-6.2 --duration 300 --set controller.mode=adaptive --json out.json
 
 --set takes the scenario's dotted keys (wind.speed_mps=24, winch.gear_ratio=2), the controller's
-settings (controller.deploy_current_a=25, controller.mode=auto|adaptive) and estimator=lag|kalman.
+settings (controller.cycle.deploy_current_a=25, controller.mode=auto|adaptive) and estimator=lag|kalman.
 """
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def add_sim_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run_sim(args: argparse.Namespace) -> int:
-    from kite_control.batch import run
+    from kite_tools.batch import run
     try:
         result = run(args.scenario, args.duration, args.overrides, skip_cycles=args.skip_cycles)
     except (ConfigError, ValueError) as exc:
