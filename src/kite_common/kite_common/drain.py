@@ -1,7 +1,7 @@
 """Take what is already queued on a subscription, so a burst is handled in one executor wake-up.
 
 The executor calls a subscription's callback once per wake-up; under load the queue behind it then
-overflows (the recorder lost thousands of /hw messages, the estimator a fifth of its inputs: docs/perf/bag.md).
+overflows and messages are lost (docs/perf/bag.md).
 """
 from __future__ import annotations
 

@@ -1,15 +1,12 @@
 """Real-time scheduling for the nodes whose timing is safety (driver, sim, controller, estimator).
 
-On a shared laptop a Python node under SCHED_OTHER waits behind every other busy process: the
-driver's watchdog fired 40 ms late and the controller missed 1.4 % of its 20 ms deadlines at load 3-8
-(docs/reliability.md). SCHED_FIFO puts these threads ahead of ordinary work, and Linux's RT
-throttling (sched_rt_runtime_us, 95 % by default) keeps a runaway from locking the machine.
+On a shared laptop a Python node under SCHED_OTHER waits behind every other busy process (its watchdog
+late, its deadlines missed: docs/reliability.md). SCHED_FIFO puts these threads ahead of ordinary work,
+and Linux's RT throttling (sched_rt_runtime_us, 95 % by default) keeps a runaway from locking the machine.
 
 Plain Python, no rclpy. Called from the thread that will spin the node's executor: that thread and
 those it starts later inherit the policy. With all_threads the threads already running get it too:
-the DDS receive threads, which deliver a command to the driver (under four busy loops, commands
-reached a driver whose DDS threads ran SCHED_OTHER up to 113 ms apart: docs/perf/driver.md). For
-the sim's stepping, all threads measured no better (docs/perf/sim_node.md). Needs root or
+the DDS receive threads, which deliver a command to the driver (docs/perf/driver.md). Needs root or
 CAP_SYS_NICE; refused, the node runs on normally and says so.
 """
 from __future__ import annotations

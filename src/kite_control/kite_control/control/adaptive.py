@@ -1,4 +1,4 @@
-"""ADAPTIVE: set-points chosen from the estimated state, so one tuning serves 20-28 m/s (measured).
+"""ADAPTIVE: set-points chosen from the estimated state, so that one tuning serves many winds.
 
 Reel-out. The glider's pull falls with reel-out speed, T ~ T0 (1 - v/v')^2 (T0 ~ v_w^2, v' ~ v_w:
 quasi-steady, the effective wind along the tether), and T*v is largest at v = v'/3 (Loyd's

@@ -9,10 +9,10 @@ down toward 6, at which a free glide at the drum's ~4 m/s holds the tether's ang
 
 While ADAPTIVE reels in (after the turn's brake), with theta = acos(h / L) the tether's angle from
 the vertical (height above the winch over cable paid out):
-    s = adaptive_spoiler_fraction + adaptive_spoiler_gain_per_rad * (adaptive_spoiler_angle_ref_rad - theta)
+    s = spoiler.fraction + spoiler.gain_per_rad * (spoiler.angle_ref_rad - theta)
 more spoiler as the glider nears the zenith. The spoiler also takes lift the wing may need, so s is
-capped by the airspeed: s <= adaptive_spoiler_per_mps * (airspeed - adaptive_spoiler_airspeed_min_mps).
-It moves at adaptive_spoiler_rate_per_s, and retracts at that rate in every other phase and mode, and
+capped by the airspeed: s <= spoiler.per_mps * (airspeed - spoiler.airspeed_min_mps).
+It moves at spoiler.rate_per_s, and retracts at that rate in every other phase and mode, and
 when the autopilot's telemetry is missing.
 """
 from __future__ import annotations
