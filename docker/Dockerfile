@@ -1,22 +1,21 @@
-# The same workspace on the official ROS 2 Kilted image, for machines with a Docker engine and a
-# full ROS install. (Our development and CI machines have no Docker engine: this file is not built
-# there; see README.md beside it.)
-FROM ros:kilted-ros-base
+# The graph in a container, built the way `make build` builds it on the development machine: Debian 12
+# with Python 3.11, the ROS 2 Kilted wheels and every other Python package from requirements.txt at
+# the versions constraints.txt pins (with their dependencies: no --no-deps), the wheels' CMake path
+# repair and the colcon build, all by scripts/setup.sh itself, so image and venv cannot differ.
+# (No Docker engine on our development and CI machines: tests/docker/test_image.py holds this file
+# against what the packages import and against setup.sh; see README.md beside it.)
+FROM python:3.11-slim-bookworm
 
-RUN apt-get update && apt-get install -y --no-install-recommends \
-      python3-pip python3-numpy python3-yaml python3-matplotlib python3-websockets \
-      ros-kilted-diagnostic-msgs ros-kilted-sensor-msgs ros-kilted-std-srvs ros-kilted-lifecycle-msgs \
-      ros-kilted-rosbag2-storage-mcap libusb-1.0-0 \
-    && rm -rf /var/lib/apt/lists/*
-# Pure-Python libraries the ROS distribution does not package; same pins as constraints.txt.
-COPY constraints.txt /tmp/constraints.txt
-RUN pip3 install --break-system-packages --no-deps \
-      $(grep -E '^(pymavlink|mcap|mcap-ros2-support|phidget22|rosbags|fastcrc|lxml)==' /tmp/constraints.txt)
-
+ENV DEBIAN_FRONTEND=noninteractive PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1
 WORKDIR /ws
+COPY requirements.txt constraints.txt Makefile env.sh ./
+COPY scripts/ scripts/
+COPY bin/ bin/
 COPY src/ src/
-RUN . /opt/ros/kilted/setup.sh && colcon build --cmake-args -DBUILD_TESTING=OFF
+RUN mkdir -p ros2_ws && ln -s ../src ros2_ws/src \
+    && ./scripts/setup.sh \
+    && rm -rf /var/lib/apt/lists/*
 
 COPY docker/entrypoint.sh /entrypoint.sh
 ENTRYPOINT ["/entrypoint.sh"]
-CMD ["ros2", "run", "kite_sim", "sim"]
+CMD ["kite", "up", "--profile", "sim", "--headless"]

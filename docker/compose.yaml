@@ -1,4 +1,9 @@
 # The simulated graph, one container per node, DDS on the host network (docker compose up).
+# Each node starts as `kite run` starts it on the development machine. The winch driver autostarts
+# (its default: it configures and activates itself, retrying configure until it succeeds), so no
+# service drives its lifecycle: a `configure` from outside would race the driver's own and fail.
+# The whole graph the operator's way instead, with kite up (which does drive the lifecycle, the
+# profile sets autostart false): docker compose --profile graph up graph
 x-node: &node
   image: kite-winch:latest
   build: {context: .., dockerfile: docker/Dockerfile}
@@ -11,25 +16,28 @@ x-node: &node
 services:
   sim:
     <<: *node
-    command: ros2 run kite_sim sim
+    command: kite run kite_sim sim
   winch_driver:
     <<: *node
-    command: ros2 run kite_winch_driver winch_driver --ros-args -p backend:=sim
+    command: kite run kite_winch_driver winch_driver --ros-args -p backend:=sim -p autostart:=true
   estimator:
     <<: *node
-    command: ros2 run kite_control estimator
+    command: kite run kite_control estimator
   controller:
     <<: *node
-    command: ros2 run kite_control controller
+    command: kite run kite_control controller
   mavlink_bridge:
     <<: *node
-    command: ros2 run kite_control mavlink_bridge
+    command: kite run kite_control mavlink_bridge --ros-args -p fcu_url:=udpin:127.0.0.1:14550
   console:
     <<: *node
-    command: ros2 run kite_control console
-  # The driver is a lifecycle node: configure and activate it once it is up.
-  bringup:
+    command: kite run kite_control console
+  recorder:
     <<: *node
-    command: >
-      bash -c "ros2 lifecycle set /winch_driver configure && ros2 lifecycle set /winch_driver activate && sleep infinity"
-    depends_on: [winch_driver]
+    command: kite run kite_control recorder --ros-args -p output_dir:=/bags
+    volumes: ["./bags:/bags"]
+  graph:
+    <<: *node
+    profiles: [graph]
+    command: kite up --profile sim --headless --record /bags
+    volumes: ["./bags:/bags"]

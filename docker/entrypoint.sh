@@ -1,6 +1,6 @@
 #!/bin/bash
-# Source ROS and the workspace, then run the command (e.g. ros2 run kite_control controller).
+# The environment `source env.sh` gives on the development machine (.venv, the built workspace, `kite`
+# on PATH), then the command (e.g. kite run kite_control controller, or kite up --profile sim).
 set -e
-source /opt/ros/kilted/setup.bash
-source /ws/install/setup.bash
+source /ws/env.sh
 exec "$@"

@@ -39,11 +39,30 @@ def _items(msgs, n=400):
 def test_full_definition_lists_every_dependency_once():
     text = full_definition(STATUS)
     headers = [line for line in text.splitlines() if line.startswith('MSG: ')]
-    assert headers == ['MSG: std_msgs/msg/Header', 'MSG: builtin_interfaces/msg/Time',
-                       'MSG: kite_interfaces/msg/CycleStats']
+    # named as the fields spell them (rosbag2; Foxglove resolves a field type by exactly that name)
+    assert headers == ['MSG: kite_interfaces/CycleStats', 'MSG: std_msgs/Header', 'MSG: builtin_interfaces/Time']
     assert text.count(SEPARATOR) == 3
-    assert field_types('uint8 A = 1\nuint8 B=2\nHeader h\nfoo/Bar[] x\nBaz[<=3] y\nstring<=5 s', 'pkg') == \
-        ['std_msgs/msg/Header', 'foo/msg/Bar', 'pkg/msg/Baz']
+    assert field_types('uint8 A = 1\nuint8 B=2\nstd_msgs/Header h\nfoo/Bar[] x\nBaz[<=3] y\nstring<=5 s\n'
+                       '# Qux q\nint32[4] z\n', 'pkg') == ['foo/Bar', 'pkg/Baz', 'std_msgs/Header']
+
+
+def test_full_definition_is_rosbag2s_text_byte_for_byte():
+    """rosbag2_cpp LocalMessageDefinitionSource: the file as it is, then per dependency (sorted, depth
+    first, each once) a newline, 80 '=', 'MSG: <name as the field wrote it>' and that file."""
+    files = {('pkg', 'Top'): '# top\nstd_msgs/Header header\nInner[] inners\nfoo/Bar[<=3] bars\nstring<=5 s\n'
+                             'uint8 A = 1\n',
+             ('std_msgs', 'Header'): 'builtin_interfaces/Time stamp\nstring frame_id\n',
+             ('pkg', 'Inner'): 'builtin_interfaces/Time t\nfloat64 x\n',
+             ('foo', 'Bar'): 'int32 y\n',
+             ('builtin_interfaces', 'Time'): 'int32 sec\nuint32 nanosec\n'}
+    text = full_definition('pkg/msg/Top', lambda package, name: files[(package, name)])
+
+    def dep(name, body):
+        return f'\n{SEPARATOR}\nMSG: {name}\n{body}'
+    assert text == (files[('pkg', 'Top')] + dep('foo/Bar', files[('foo', 'Bar')])
+                    + dep('pkg/Inner', files[('pkg', 'Inner')])
+                    + dep('builtin_interfaces/Time', files[('builtin_interfaces', 'Time')])
+                    + dep('std_msgs/Header', files[('std_msgs', 'Header')]))
 
 
 def test_rosbags_reads_every_message_with_the_bags_own_definitions(tmp_path):

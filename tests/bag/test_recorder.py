@@ -7,50 +7,13 @@ import time
 
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
+from rectools import Publisher, _level, _recorder, _seqs
 from rosbags.highlevel import AnyReader
-
-from kite_common.qos import STREAM
-from kite_control.bag.mcap_reader import open_bag
-from kite_interfaces.msg import WinchCommand
 
 from helpers.procs import start_node, wait_for
 from helpers.ros import Watcher
 
 pytestmark = pytest.mark.integration
-CMD = 'kite_interfaces/msg/WinchCommand'
-
-
-class Publisher:
-    """Publishes WinchCommand with sequence numbers at ~rate_hz from the watcher's own thread."""
-
-    def __init__(self, watcher, topic, rate_hz=200.0):
-        self.pub = watcher.node.create_publisher(WinchCommand, topic, STREAM)
-        self.sent = []  # (monotonic time, sequence)
-        self.timer = watcher.node.create_timer(1.0 / rate_hz, self._tick)
-
-    def _tick(self):
-        seq = len(self.sent)
-        self.pub.publish(WinchCommand(sequence=seq, main_voltage_v=seq * 1e-3))
-        self.sent.append((time.monotonic(), seq))
-
-
-def _level(status) -> int:
-    return status.level[0] if isinstance(status.level, bytes) else int(status.level)
-
-
-def _recorder(tmp_path, name, *extra):
-    return start_node('kite_control', 'recorder', '-p', f'output_dir:={tmp_path}', '-p', f'bag_name:={name}', *extra)
-
-
-def _seqs(path, topic='/winch/command'):
-    from rosbags.typesys import Stores, get_typestore
-    store = get_typestore(Stores.EMPTY)
-    bag = open_bag(path)
-    from rosbags.typesys.msg import get_types_from_msg
-    for f in bag.files:
-        for n, text in f.schemas().items():
-            store.register(get_types_from_msg(text, n))
-    return bag, [store.deserialize_cdr(m.data, m.type).sequence for m in bag.messages([topic])]
 
 
 def test_sigkill_loses_at_most_the_last_second(tmp_path):
@@ -174,3 +137,26 @@ def test_record_service_stops_and_starts_bags(tmp_path):
     assert s1 == list(range(s1[0], s1[0] + len(s1))) and s2 == list(range(s2[0], s2[0] + len(s2)))
     assert s2[0] - s1[-1] > 100  # the pause is a gap between the two bags
     assert len(s1) == n_first
+
+
+def test_two_recorders_started_together_never_share_a_file(tmp_path):
+    """Same output folder and bag name, started at once: each gets its own bag (O_EXCL files)."""
+    w = Watcher('twin_watcher')
+    twins = [start_node('kite_control', 'recorder', '-r', f'__node:=twin_{k}', '-p', f'output_dir:={tmp_path}',
+                        '-p', 'bag_name:=same', '-p', 'topics:=/winch/command', '-p', 'nice:=0') for k in range(2)]
+    try:
+        pub = Publisher(w, '/winch/command', 100.0)
+        assert w.wait_for(lambda: w.node.count_subscribers('/winch/command') >= 2, 60), twins[0].output()
+        n = len(pub.sent)
+        assert w.wait_for(lambda: len(pub.sent) > n + 200, 30)
+        for t in twins:
+            t.signal(signal.SIGINT)
+        assert [t.wait(20) for t in twins] == [0, 0], [t.output()[-2000:] for t in twins]
+    finally:
+        w.close()
+        for t in twins:
+            t.stop()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['same', 'same_2']
+    for name in ('same', 'same_2'):
+        bag, seqs = _seqs(str(tmp_path / name))
+        assert not bag.truncated and len(seqs) > 100 and seqs == list(range(seqs[0], seqs[0] + len(seqs)))

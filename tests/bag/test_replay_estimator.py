@@ -13,7 +13,7 @@ import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 
 from kite_control.bag.mcap_reader import open_bag
-from kite_tools.analysis.compare import compare_states
+from kite_tools.analysis.compare import compare_states, stamp_key, stamp_s
 
 from helpers.procs import free_udp_port, kite_cli, start_node
 from helpers.ros import Watcher
@@ -79,8 +79,21 @@ def test_replayed_sensors_reproduce_the_recorded_states_bit_for_bit(tmp_path):
         est.stop()
         rec.stop()
     c = compare_states(str(live), str(tmp_path / 'replayed'))
-    # the live estimator answered every recorded sensor message, one to one
-    assert c.recorded_states == c.sensors and c.sensors_without_state == 0 and c.recorded_states_unpaired == 0, c
+    tail = _states_after_the_last_sensor(str(live))
+    # the live estimator answered every recorded sensor message, one to one -- but for the graph's last few
+    # sensor messages: at the stop the driver exits before DDS has delivered them to the recorder, while the
+    # estimator got them and its states were recorded (at most 40 ms of them, after every recorded sensor)
+    assert tail <= 5, (tail, c)
+    assert c.recorded_states - tail == c.sensors and c.sensors_without_state == 0, c
+    assert c.recorded_states_unpaired == tail, c
     # and the replayed one reproduced each of those answers exactly
-    assert c.replayed_states == c.recorded_states and c.identical == c.recorded_states, c
-    assert c.exact
+    assert c.replayed_states == c.sensors and c.identical == c.sensors, c
+
+
+def _states_after_the_last_sensor(bag: str) -> int:
+    """Recorded /winch/state whose stamp is later than every recorded /winch/sensors message's."""
+    stamps = {'/winch/sensors': [], '/winch/state': []}
+    for m in open_bag(bag).messages(list(stamps)):
+        stamps[m.topic].append(stamp_s(stamp_key(m.data)))
+    last = max(stamps['/winch/sensors'])
+    return sum(1 for t in stamps['/winch/state'] if t > last)

@@ -71,29 +71,44 @@ def test_every_node_refuses_bad_parameters_and_stays_up(tmp_path):
                node_alive=True)
 
 
+# a "billion laughs": each level repeats the one before nine times (six levels: 9**6 = 531,441 strings)
+BOMB = 'a0: &a0 [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n' + ''.join(
+    f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]\n" for i in range(1, 7))
+DEEP = 'wind: ' + '[' * 3000 + ']' * 3000 + '\n'   # 3,000 levels: PyYAML's composer recursed until RecursionError
+
+
 @pytest.mark.parametrize('kind,text,expect', [
     ('profile', 'nodes:\n  - name: sim\n    package: kite_sim\n    parameters: [1, 2\n', ':5: not valid YAML'),
     ('profile', 'nodes:\n  - name: sim\n    packag: kite_sim\n', ":3: key 'nodes.0.packag'"),
     ('scenario', 'wind:\n  speed_mps: fast\n', ":2: key 'wind.speed_mps'"),
     ('scenario', 'wind:\n  speed_mps: 500\n', ":2: key 'wind.speed_mps'"),
     ('scenario', 'wind: [1,\n', ':'),
+    ('profile', BOMB, ":5: aliases expand to more than 10000 nodes (at '*a3')"),
+    ('scenario', BOMB, ":5: aliases expand to more than 10000 nodes (at '*a3')"),
+    ('profile', DEEP, ':1: nested deeper than 64 levels'),
+    ('scenario', DEEP, ':1: nested deeper than 64 levels'),
+    ('scenario', 'wind: &w {speed_mps: [*w]}\n', ":1: recursive alias '*w'"),
 ])
 def test_malformed_yaml_names_file_line_and_key(tmp_path, kind, text, expect):
     path = tmp_path / f'bad_{kind}.yaml'
     path.write_text(text)
-    if kind == 'profile':
+    from kite_common.yamlfile import ConfigError
+    from kite_sim.scenario import load_scenario
+    from kite_tools.bringup.profile import load_profile
+    t0 = time.monotonic()
+    with pytest.raises(ConfigError) as e:  # the loader itself: refused at once
+        (load_profile if kind == 'profile' else load_scenario)(str(path))
+    refused_s = time.monotonic() - t0
+    out = str(e.value)
+    if kind == 'profile':  # and as the operator meets it: kite up says so, no traceback
         p = subprocess.run([kite_cli(), 'up', '--profile', str(path), '--headless'], capture_output=True, text=True,
                            timeout=60)
         out = p.stdout + p.stderr
         assert p.returncode != 0 and 'Traceback' not in out
-    else:
-        from kite_common.yamlfile import ConfigError
-        from kite_sim.scenario import load_scenario
-        with pytest.raises(ConfigError) as e:
-            load_scenario(str(path))
-        out = str(e.value)
     assert str(path) + expect in out, out
-    record(f'malformed {kind}: {text.splitlines()[-1].strip()}', reaction=out.strip().splitlines()[-1])
+    assert refused_s < 1.0, refused_s
+    record(f'malformed {kind}: {text.splitlines()[-1].strip()[:60]}', reaction=out.strip().splitlines()[-1][:200],
+           reaction_ms=round(refused_s * 1e3, 1))
 
 
 LABELS = ['foreign (PNG header)', 'empty', 'text', 'truncated to 40 bytes', 'truncated to half',

@@ -6,18 +6,18 @@ lifecycle bring-up, the watch on dead nodes and the safe shutdown order; prefer 
 """
 import os
 
-import yaml
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import LifecycleNode, Node
 
+from kite_common.yamlfile import load_yaml
+
 
 def _nodes(context, profile_name):
     share = get_package_share_directory('kite_control')
-    with open(os.path.join(share, 'profiles', f'{profile_name}.yaml'), encoding='utf-8') as f:
-        profile = yaml.safe_load(f)
+    profile = load_yaml(os.path.join(share, 'profiles', f'{profile_name}.yaml')).data  # bounded: no alias bombs
     record = LaunchConfiguration('record').perform(context)
     nodes = list(profile['nodes'])
     if record:

@@ -33,7 +33,7 @@ nodes:
     package: kite_control
     executable: mavlink_bridge
     parameters:
-      fcu_url: udpin:0.0.0.0:14550
+      fcu_url: udpin:127.0.0.1:14550
   - name: console
     package: kite_control
     executable: console

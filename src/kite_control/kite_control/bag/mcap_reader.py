@@ -11,11 +11,12 @@ import re
 import struct
 from typing import Dict, Iterable, Iterator, List, Optional
 
-import yaml
 from mcap.exceptions import EndOfFile, McapError
 from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader
 
+from kite_common.yamlfile import ConfigError, safe_load_text
+from kite_control.bag.durable import inside
 from kite_control.bag.storage import EXTENSION, BagError, BagMessage, TopicInfo
 
 MAGIC = b'\x89MCAP0\r\n'
@@ -174,39 +175,52 @@ class McapFileReader:
         return {r.name: r.data.decode() for r in self._records() if isinstance(r, Schema)}
 
 
+def _listed_files(folder: str) -> List[str]:
+    """relative_file_paths of the folder's metadata.yaml ([] when it is missing or unreadable)."""
+    meta = os.path.join(folder, 'metadata.yaml')
+    if not os.path.exists(meta):
+        return []
+    try:
+        with open(meta, encoding='utf-8') as f:
+            info = (safe_load_text(f.read(), meta) or {}).get('rosbag2_bagfile_information', {})
+        return [str(p) for p in info.get('relative_file_paths', []) or []]
+    except (ConfigError, AttributeError, OSError, UnicodeDecodeError, TypeError):
+        return []
+
+
 def _index(name: str) -> int:
     m = re.search(r'_(\d+)\.mcap$', name)
     return int(m.group(1)) if m else 0
 
 
 class BagReader:
-    """A bag: a folder of rotated MCAP files (in order) or one MCAP file."""
+    """A bag: a folder of rotated MCAP files (in order) or one MCAP file.
+
+    Only files inside the folder are read: a metadata.yaml entry that points elsewhere ('../x.mcap',
+    an absolute path, a link out of the folder) is left out and named in `refused` and `problems`."""
 
     def __init__(self, path: str):
         if not os.path.exists(path):
             raise BagError(f'{path}: no such file or folder')
         self.path = path
+        self.refused: List[str] = []
         if os.path.isdir(path):
             names = self._folder_files(path)
             self.files = [McapFileReader(os.path.join(path, n)) for n in names]
         else:
             self.files = [McapFileReader(path)]
 
-    @staticmethod
-    def _folder_files(path: str) -> List[str]:
-        meta = os.path.join(path, 'metadata.yaml')
+    def _folder_files(self, path: str) -> List[str]:
         names: List[str] = []
-        if os.path.exists(meta):
-            try:
-                with open(meta, encoding='utf-8') as f:
-                    info = (yaml.safe_load(f) or {}).get('rosbag2_bagfile_information', {})
-                names = [p for p in info.get('relative_file_paths', [])
-                         if os.path.exists(os.path.join(path, p))]
-            except (yaml.YAMLError, AttributeError, OSError):
-                names = []
+        for p in _listed_files(path):
+            if not inside(path, p):
+                self.refused.append(p)
+            elif os.path.exists(os.path.join(path, p)):
+                names.append(p)
         # files metadata.yaml does not list yet (the recorder died before finishing them) come after
         extra = sorted((n for n in os.listdir(path) if n.endswith(EXTENSION) and n not in names), key=_index)
-        names += extra
+        self.refused += [n for n in extra if not inside(path, n)]  # a link to a file elsewhere
+        names += [n for n in extra if inside(path, n)]
         if not names:
             raise BagError(f'{path}: bag folder holds no {EXTENSION} files')
         return names
@@ -217,7 +231,9 @@ class BagReader:
 
     @property
     def problems(self) -> List[str]:
-        return [p for f in self.files for p in f.problems]
+        refused = [f"{os.path.join(self.path, 'metadata.yaml')}: lists '{p}', outside the bag folder: not read"
+                   for p in self.refused]
+        return refused + [p for f in self.files for p in f.problems]
 
     def topics(self) -> List[TopicInfo]:
         merged: Dict[str, TopicInfo] = {}

@@ -7,8 +7,11 @@ information as YAML ('serialized_metadata'), then the summary with CRCs. The fol
 information as metadata.yaml, so `ros2 bag play FOLDER`, Foxglove and rosbags read it.
 
 Crash losses stay small: chunks are small and every flush_period_s the open chunk is written and
-the stream flushed, so a SIGKILL loses at most the messages of the last period (the file then has
-no summary; mcap_reader reads it up to the last whole record, recover.py rewrites it finished).
+the stream flushed, so a SIGKILL loses at most the messages of the last period; every
+fsync_period_s (and whenever sync() is called: a fault, a phase change, a stop) the file is also
+fsynced, so a power cut loses at most the messages of the last fsync period (the file then has no
+summary; mcap_reader reads it up to the last whole record, recover.py rewrites it finished). Files
+are created exclusively (durable.py), and metadata.yaml is replaced atomically.
 """
 from __future__ import annotations
 
@@ -20,6 +23,7 @@ import yaml
 from mcap.data_stream import RecordBuilder
 from mcap.writer import CompressionType, Writer
 
+from kite_control.bag.durable import BagExists, atomic_write_text, create_exclusive, fsync_dir, fsync_file
 from kite_control.bag.msgdefs import cached_definition
 from kite_control.bag.storage import EXTENSION, STORAGE_IDENTIFIER, BagError, TopicInfo
 
@@ -114,15 +118,14 @@ class McapFile:
     """One MCAP storage file. Schemas and channels are written when a topic is first created."""
 
     def __init__(self, path: str, chunk_size: int = 32 * 1024, compression: str = 'zstd',
-                 flush_period_s: float = 0.5, clock: Callable[[], float] = time.monotonic):
+                 flush_period_s: float = 0.5, fsync_period_s: float = 2.0,
+                 clock: Callable[[], float] = time.monotonic):
         self.path = path
-        try:
-            self._stream = open(path, 'wb')
-        except OSError as exc:
-            raise BagError(f'{path}: cannot create: {exc.strerror}') from None
         kind = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4, 'none': CompressionType.NONE}
         if compression not in kind:
             raise BagError(f"compression '{compression}' unknown: one of {', '.join(kind)}")
+        self._stream = create_exclusive(path)  # never another recorder's file
+        fsync_dir(os.path.dirname(path))       # the name survives a power cut
         self._writer = Writer(self._stream, chunk_size=chunk_size, compression=kind[compression])
         self.chunk_indexes = _pack_chunk_indexes(self._writer)  # bounded memory on long recordings
         self._writer.start(profile='ros2', library=LIBRARY)
@@ -135,7 +138,9 @@ class McapFile:
         self.end_ns = 0
         self._clock = clock
         self._flush_period = flush_period_s
-        self._last_flush = clock()
+        self._fsync_period = fsync_period_s
+        self._last_flush = self._last_sync = clock()
+        self.syncs = 0
         self.closed = False
 
     def create_topic(self, topic: TopicInfo, msgdef: Optional[str] = None) -> None:
@@ -164,15 +169,28 @@ class McapFile:
         self.maybe_flush()
 
     def maybe_flush(self) -> bool:
-        """Flush when the period is up; call it from a timer too, so a quiet topic is not held back."""
-        if self._clock() - self._last_flush >= self._flush_period:
+        """Flush (and fsync) when the period is up; call it from a timer too, so a quiet topic is not
+        held back."""
+        now = self._clock()
+        if self._fsync_period > 0 and now - self._last_sync >= self._fsync_period:
+            self.sync()
+            return True
+        if now - self._last_flush >= self._flush_period:
             self.flush()
             return True
         return False
 
     def flush(self) -> None:
+        """The open chunk and the buffers to the kernel: survives a crash of this process."""
         self._writer.flush()
         self._last_flush = self._clock()
+
+    def sync(self) -> None:
+        """flush() and fsync: what was received so far survives a power cut."""
+        self._writer.flush()
+        os.fsync(self._stream.fileno())
+        self._last_flush = self._last_sync = self._clock()
+        self.syncs += 1
 
     @property
     def size_bytes(self) -> int:
@@ -194,20 +212,23 @@ class McapFile:
         info = bag_information([self.file_entry()], self.topics, self.counts, self.start_ns or 0, self.end_ns)
         self._writer.add_metadata('rosbag2', {'serialized_metadata': yaml.safe_dump(info, sort_keys=False)})
         self._writer.finish()
+        fsync_file(self._stream)
         self._stream.close()
         self.closed = True
 
 
 class BagWriter:
     """A rosbag2 bag folder: <folder>/<name>_<i>.mcap files, rotated by size or time, and
-    metadata.yaml written on close (and at each rotation, so a crash keeps the finished files listed)."""
+    metadata.yaml written on close (and at each rotation, so a crash keeps the finished files listed).
+    BagExists when the folder holds anything already: the caller picks another name."""
 
     def __init__(self, folder: str, max_bag_size_mb: float = 0.0, max_bag_duration_s: float = 0.0,
                  clock: Callable[[], float] = time.monotonic, **file_options):
-        if os.path.exists(folder) and os.listdir(folder):
-            raise BagError(f'{folder}: bag folder exists and is not empty')
+        if os.path.exists(folder) and (not os.path.isdir(folder) or os.listdir(folder)):
+            raise BagExists(f'{folder}: bag folder exists and is not empty')
         try:
             os.makedirs(folder, exist_ok=True)
+            fsync_dir(os.path.dirname(os.path.abspath(folder)))  # the folder's name survives a power cut
         except OSError as exc:
             raise BagError(f'{folder}: cannot create bag folder: {exc.strerror}') from None
         self.folder = folder
@@ -255,9 +276,13 @@ class BagWriter:
             self._open_next()
 
     def tick(self) -> None:
-        """Periodic: flush a due chunk and rotate by time even when no message arrives."""
+        """Periodic: flush (fsync) a due chunk and rotate by time even when no message arrives."""
         self._file.maybe_flush()
         self._maybe_rotate()
+
+    def sync(self) -> None:
+        """fsync the current file now (a fault, a phase change): nothing received so far is lost."""
+        self._file.sync()
 
     @property
     def message_count(self) -> int:
@@ -279,10 +304,8 @@ class BagWriter:
         starts = [f.start_ns for f in files if f.start_ns is not None]
         info = bag_information([f.file_entry() for f in files], self.topics, counts,
                                min(starts) if starts else 0, max((f.end_ns for f in files), default=0))
-        tmp = os.path.join(self.folder, 'metadata.yaml.tmp')
-        with open(tmp, 'w', encoding='utf-8') as out:
-            yaml.safe_dump({'rosbag2_bagfile_information': info}, out, sort_keys=False)
-        os.replace(tmp, os.path.join(self.folder, 'metadata.yaml'))
+        atomic_write_text(os.path.join(self.folder, 'metadata.yaml'),
+                          yaml.safe_dump({'rosbag2_bagfile_information': info}, sort_keys=False))
 
     def close(self) -> None:
         if self._file is None:
@@ -290,7 +313,7 @@ class BagWriter:
         files = self._all_files()
         self._file.close()
         if not self._file.message_count and self.finished_files:
-            os.remove(self._file.path)  # an empty file opened by the last rotation
+            os.remove(self._file.path)  # an empty file opened by the last rotation (metadata.yaml fsyncs the folder)
         elif not self._file.message_count:
             files = [self._file]
         self._write_metadata(files)

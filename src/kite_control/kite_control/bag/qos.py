@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import List
 
-import yaml
+from kite_common.yamlfile import ConfigError, safe_load_text
 
 
 def adapted_subscription(offered: List[dict]) -> dict:
@@ -21,9 +21,9 @@ def adapted_subscription(offered: List[dict]) -> dict:
 
 def parse_offered(text: str) -> List[dict]:
     """offered_qos_profiles YAML (rosbag2 v8 integers or v9 names) -> list of dicts with names."""
-    try:
-        items = yaml.safe_load(text) if text else []
-    except yaml.YAMLError:
+    try:  # the bag's own text: bounded like every YAML we read (no alias bombs)
+        items = safe_load_text(text, 'offered_qos_profiles') if text else []
+    except ConfigError:
         return []
     names = {'reliability': {1: 'reliable', 2: 'best_effort'}, 'durability': {1: 'transient_local', 2: 'volatile'},
              'history': {1: 'keep_last', 2: 'keep_all'}}

@@ -3,6 +3,11 @@
 A node creates a Bridge, calls start() (its own I/O thread: the ROS executor never blocks on the link),
 feeds set-points and winch state in, and receives `on_output(names)` calls from the I/O thread when
 'imu', 'fix', 'state' or 'link' changed.
+
+Only the configured autopilot is believed: a decoded message from any other system or component is
+dropped and counted (sources.py) before a handler sees it, and with a signing key (signing_key_file)
+every frame must carry a valid MAVLink 2 signature (framing.py, signing.py). A UDP link answers only
+the address the autopilot's accepted frames came from.
 """
 from __future__ import annotations
 
@@ -16,16 +21,18 @@ from kite_control.mavlink import mavlink
 from kite_control.mavlink.counters import FloodMeter
 from kite_control.mavlink.dispatch import BridgeContext, Dispatcher
 from kite_control.mavlink.framing import FrameParser
-from kite_control.mavlink.link import Connection, LinkMonitor
+from kite_control.mavlink.link import Connection, LinkMonitor, exposure
 from kite_control.mavlink.release import ReleaseProcedure, ReleaseResult
 from kite_control.mavlink.setpoint import SetpointStreamer, attitude_target
+from kite_control.mavlink.signing import SignatureCheck, load_key
+from kite_control.mavlink.sources import SourceFilter
 from kite_control.mavlink.spoiler import SpoilerSender, actuator_command
 from kite_control.mavlink.winch_status import WinchSnapshot, WinchStatusSender, winch_status_message
 
 
 @dataclass
 class BridgeSettings:
-    fcu_url: str = 'udpin:0.0.0.0:14550'
+    fcu_url: str = 'udpin:127.0.0.1:14550'   # this machine only, unless told otherwise
     fcu_baud: int = 57600
     system_id: int = 255
     component_id: int = 190
@@ -40,6 +47,19 @@ class BridgeSettings:
     max_publish_rate_hz: float = 100.0
     flood_threshold_per_s: float = 2000.0
     reconnect_interval_s: float = 1.0
+    signing_key_file: str = ''          # MAVLink 2 signing: sign all, accept only signed frames ('' = off)
+    signing_link_id: int = 0
+
+
+def _signing(settings: BridgeSettings):
+    """(key or None, refusal: why the link must not open, warning)"""
+    if not settings.signing_key_file:
+        return None, '', ''
+    try:
+        key, warning = load_key(settings.signing_key_file)
+    except ValueError as exc:  # never fall back to unsigned: no link at all, and say why
+        return None, f'{exc}: signing requested, so the link stays closed', ''
+    return key, '', warning
 
 
 class Bridge:
@@ -49,10 +69,18 @@ class Bridge:
         self.clock = clock
         self._start_s = clock()
         self.on_output, self.on_error = on_output, on_error
-        self.conn = Connection(s.fcu_url, s.fcu_baud, s.system_id, s.component_id, s.reconnect_interval_s, clock)
+        key, refusal, self.signing_warning = _signing(s)
+        self.conn = Connection(s.fcu_url, s.fcu_baud, s.system_id, s.component_id, s.reconnect_interval_s, clock,
+                               signing_key=key, signing_link_id=s.signing_link_id)
+        if refusal:
+            self.conn.config_error = self.conn.error = refusal
+        self.exposure = exposure(s.fcu_url)
         self.ctx = BridgeContext(target_system=s.target_system, target_component=s.target_component,
+                                 own_system=s.system_id, own_component=s.component_id,
                                  link=LinkMonitor(s.heartbeat_timeout_s))
-        self.parser = FrameParser(self.ctx.counters)
+        self.signature = SignatureCheck(key) if key is not None else None
+        self.parser = FrameParser(self.ctx.counters, self.signature)
+        self.sources = SourceFilter(self.ctx.counters, s.target_system, s.target_component)
         self.dispatcher = Dispatcher(max_rate_hz=s.max_publish_rate_hz)
         self.flood = FloodMeter(self.ctx.counters, s.flood_threshold_per_s)
         self.setpoint = SetpointStreamer(s.setpoint_rate_hz, s.setpoint_stale_s)
@@ -96,13 +124,16 @@ class Bridge:
     # --- the I/O loop
     def step(self, timeout_s: float = 0.01) -> None:
         """Read what arrives within timeout_s, dispatch it, send what is due, check the link."""
-        for data, end in self.conn.read(timeout_s, self._wake_r):
+        for data, end, sender in self.conn.read(timeout_s, self._wake_r):
             now = self.clock()
             msgs = self.parser.feed(data, end_of_packet=end)
             if msgs:
                 self.flood.tick(now, len(msgs))
+            accepted = [m for m in msgs if self.sources.accept(m)]
+            if accepted:
+                self.conn.accept_peer(sender)  # UDP: from now on the answers go where the autopilot is
             changed = set()
-            for msg in msgs:
+            for msg in accepted:
                 changed |= self.dispatcher.dispatch(msg, self.ctx, now)
             if changed:
                 self._emit(changed)
@@ -180,4 +211,9 @@ class Bridge:
                     setpoint_streaming=self.setpoint.active(now), setpoints_sent=self.setpoint.sent,
                     setpoints_refused=self.setpoint.refused, winch_status_sent=self.winch.sent,
                     handler_errors=self.dispatcher.handler_errors, rejected_values=self.ctx.rejections,
-                    last_rejection=self.ctx.last_rejection, message_rate_per_s=round(self.flood.last_rate_per_s, 1))
+                    last_rejection=self.ctx.last_rejection, message_rate_per_s=round(self.flood.last_rate_per_s, 1),
+                    foreign_sources=self.sources.summary(), last_foreign=self.sources.last_foreign,
+                    acks_for_others=self.ctx.acks_for_others,
+                    signing='on' if self.signature else 'off', peer=self.conn.peer,
+                    exposure=self.exposure + ('' if self.signature or not self.exposure else
+                                              ', unsigned: any machine there can talk to the bridge'))

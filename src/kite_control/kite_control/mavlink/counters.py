@@ -16,6 +16,10 @@ class Counters:
     flood_windows: int = 0       # 1 s windows in which more than the flood threshold arrived
     rate_limited: int = 0        # messages not published because their type exceeded its rate cap
     reconnects: int = 0          # connection re-opened after a serial or socket loss
+    foreign_messages: int = 0    # valid frames from a system/component other than the autopilot: dropped
+    unsigned_refused: int = 0    # signing on: frames without a signature (or MAVLink 1) dropped
+    bad_signature: int = 0       # signing on: signature does not match the key
+    replayed: int = 0            # signing on: timestamp not newer than the stream's last one
 
     def as_dict(self) -> dict:
         return asdict(self)

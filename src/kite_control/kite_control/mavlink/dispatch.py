@@ -25,12 +25,15 @@ UNCAPPED = frozenset({'link'})  # link state changes always go out
 class BridgeContext:
     target_system: int = 1
     target_component: int = 1
+    own_system: int = 255           # this ground station: acks addressed elsewhere are not ours
+    own_component: int = 190
     glider: GliderTelemetry = field(default_factory=GliderTelemetry)
     link: LinkMonitor = field(default_factory=LinkMonitor)
     acks: AckBoard = field(default_factory=AckBoard)
     counters: Counters = field(default_factory=Counters)
     rejections: int = 0
     last_rejection: str = ''
+    acks_for_others: int = 0
     lock: threading.Lock = field(default_factory=threading.Lock)  # guards glider against the ROS threads
 
     def rejected(self, msg_type: str, why: str) -> None:

@@ -5,6 +5,8 @@ swallowed `length` bytes, often the valid frame that followed. Here a failed fra
 start byte and the search for the next start byte resumes inside it, as a C MAVLink parser re-syncing
 on a serial line would, so valid frames behind garbage still decode. An unknown id cannot be checked
 (its CRC_EXTRA is unknown), so it is trusted only if the next frame starts right after it.
+With signing on (a SignatureCheck given), a frame whose CRC is good is then checked for its
+signature; an unsigned, wrongly signed or replayed one is dropped whole and counted.
 """
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ from typing import List, Optional
 
 from kite_control.mavlink import mavlink
 from kite_control.mavlink.counters import Counters
+from kite_control.mavlink.signing import SignatureCheck
 
 _STX = re.compile(b'[\xfd\xfe]')
 _V2, _V1 = mavlink.PROTOCOL_MARKER_V2, mavlink.PROTOCOL_MARKER_V1
@@ -22,9 +25,13 @@ _MAX_BUFFER = 1 << 16  # a stream that never yields a frame is not allowed to gr
 _MAX_LEN = {msgid: cls.unpacker.size for msgid, cls in mavlink.mavlink_map.items()}
 
 
+_REFUSAL_COUNTER = {'unsigned': 'unsigned_refused', 'bad signature': 'bad_signature', 'replayed': 'replayed'}
+
+
 class FrameParser:
-    def __init__(self, counters: Counters):
+    def __init__(self, counters: Counters, signature: Optional[SignatureCheck] = None):
         self.counters = counters
+        self.signature = signature
         self._mav = mavlink.MAVLink(None)
         self._buf = bytearray()
 
@@ -90,8 +97,9 @@ class FrameParser:
         if end == n and not end_of_packet:
             return None  # decide when the next byte shows whether a frame follows
         if end == n or buf[end] in (_V1, _V2):
-            c.unknown_ids += 1
-            c.messages_received += 1
+            if not self._refused(buf[i:end]):
+                c.unknown_ids += 1
+                c.messages_received += 1
             return end
         c.bad_frames += 1
         return i + 1
@@ -109,9 +117,22 @@ class FrameParser:
         except Exception:  # noqa: BLE001 - a payload pymavlink cannot unpack must not stop the reader
             c.bad_frames += 1
             return i + 1
+        if self._refused(buf[i:i + total]):
+            return i + total  # a whole, well-formed frame: skipped, not searched for frames inside
         c.messages_received += 1
         out.append(msg)
         return i + total
+
+    def _refused(self, frame: bytearray) -> bool:
+        """Signing on: True (and counted) if the frame's signature is missing, wrong or replayed."""
+        if self.signature is None:
+            return False
+        reason = self.signature.check(bytes(frame))
+        if reason is None:
+            return False
+        counter = _REFUSAL_COUNTER[reason]
+        setattr(self.counters, counter, getattr(self.counters, counter) + 1)
+        return True
 
     def _stray(self, nbytes: int) -> None:
         self.counters.stray_bytes += nbytes

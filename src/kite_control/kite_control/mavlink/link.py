@@ -1,34 +1,32 @@
 """The byte link to the autopilot from an fcu_url (pymavlink forms), re-opened after a loss, and the
 link state from the autopilot's HEARTBEAT with a timeout (plain Python).
 
-udpin:/udpout:/udp:/udpbcast:/tcp:/tcpin: go through pymavlink.mavutil. A serial device
-(`/dev/ttyUSB0`, with fcu_baud, or pymavlink's `/dev/ttyUSB0,57600`) is opened with termios here,
-because mavutil's serial port needs pyserial, which this environment does not ship.
+udpin:/udp:/udpout:/udpbcast: are ports.UdpPort (answers go only to the autopilot's address);
+tcp:/tcpin: are pymavlink's sockets; a serial device (`/dev/ttyUSB0` with fcu_baud, or pymavlink's
+`/dev/ttyUSB0,57600`) is pymavlink's mavserial on pyserial. With a signing key every outgoing frame
+is signed (signing.py).
 """
 from __future__ import annotations
 
-import errno
 import math
 import os
 import select
-import socket
-import termios
 import threading
 import time
-import tty
 from typing import Callable, List, Optional, Tuple
 
 from pymavlink import mavutil
 
 from kite_control.mavlink import mavlink
+from kite_control.mavlink.ports import LinkLost, UdpPort, is_loopback, open_serial, read_serial, read_tcp, write_serial
+from kite_control.mavlink.signing import refresh_timestamp, sign_outgoing
 
-_NET = ('udpin:', 'udpout:', 'udp:', 'udpbcast:', 'tcp:', 'tcpin:')
-_BAUDS = {b: getattr(termios, f'B{b}') for b in (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
-          if hasattr(termios, f'B{b}')}
+__all__ = ['Connection', 'LinkLost', 'LinkMonitor', 'parse_url']
 
-
-class LinkLost(Exception):
-    """The serial device or socket went away; the connection will be re-opened."""
+_UDP = ('udpin:', 'udpout:', 'udp:', 'udpbcast:')
+_NET = _UDP + ('tcp:', 'tcpin:')
+BAUDS = (9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
+Chunk = Tuple[bytes, bool, Optional[Tuple[str, int]]]  # (bytes, a whole datagram, the sender's address)
 
 
 def parse_url(url: str, baud: int) -> Tuple[str, str, int]:
@@ -49,59 +47,29 @@ def parse_url(url: str, baud: int) -> Tuple[str, str, int]:
         if not b.isdigit():
             raise ValueError(f"fcu_url '{url}': baud after the comma must be a number")
         baud = int(b)
-    if baud not in _BAUDS:
-        raise ValueError(f"fcu_baud {baud} not supported: one of {', '.join(map(str, sorted(_BAUDS)))}")
+    if baud not in BAUDS:
+        raise ValueError(f"fcu_baud {baud} not supported: one of {', '.join(map(str, BAUDS))}")
     if not device.startswith('/'):
         raise ValueError(f"fcu_url '{url}': not a pymavlink network form ({', '.join(_NET)}) nor a device path")
     return 'serial', device, baud
 
 
-class SerialPort:
-    """A raw 8N1 serial device (or pty) opened non-blocking with termios."""
-
-    def __init__(self, device: str, baud: int):
-        self.fd = os.open(device, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
-        try:
-            tty.setraw(self.fd)
-            attrs = termios.tcgetattr(self.fd)
-            attrs[4] = attrs[5] = _BAUDS[baud]
-            attrs[2] |= termios.CLOCAL | termios.CREAD
-            attrs[2] &= ~termios.CRTSCTS
-            termios.tcsetattr(self.fd, termios.TCSANOW, attrs)
-        except termios.error:
-            pass  # a pty or an adapter without line settings still carries bytes
-
-    def read(self) -> bytes:
-        try:
-            data = os.read(self.fd, 4096)
-        except BlockingIOError:
-            return b''
-        except OSError as exc:
-            raise LinkLost(f'serial read: {exc.strerror}') from None
-        if data == b'':
-            raise LinkLost('serial device closed')
-        return data
-
-    def write(self, buf: bytes) -> None:
-        try:
-            os.write(self.fd, buf)
-        except BlockingIOError:
-            pass  # output buffer full: drop, the next set-point follows soon
-        except OSError as exc:
-            raise LinkLost(f'serial write: {exc.strerror}') from None
-
-    def close(self) -> None:
-        try:
-            os.close(self.fd)
-        except OSError:
-            pass
+def exposure(url: str) -> str:
+    """Why a listening UDP url is reachable from other machines ('' when it is not)."""
+    if not url.startswith(('udpin:', 'udp:')):
+        return ''
+    host = url.split(':')[1]
+    if is_loopback(host):
+        return ''
+    return f'{url} listens beyond this machine ({host})'
 
 
 class Connection:
     """Reads chunks of bytes and writes encoded messages; re-opens itself after a loss or failed open."""
 
     def __init__(self, url: str, baud: int = 57600, source_system: int = 255, source_component: int = 190,
-                 reconnect_interval_s: float = 1.0, clock: Callable[[], float] = time.monotonic):
+                 reconnect_interval_s: float = 1.0, clock: Callable[[], float] = time.monotonic,
+                 signing_key: Optional[bytes] = None, signing_link_id: int = 0):
         self.url = url
         try:
             self.kind, self.target, self.baud = parse_url(url, baud)
@@ -111,19 +79,31 @@ class Connection:
             self.config_error = str(exc)
         self.reconnect_interval_s = reconnect_interval_s
         self._clock = clock
-        self._port = None          # mavutil object (net) or SerialPort
+        self._port = None          # UdpPort, mavutil tcp socket or mavserial
         self._next_attempt = 0.0
         self._lock = threading.Lock()
         self.error = self.config_error
         self.opens = 0
         self.losses = 0
-        self.datagram = self.kind == 'net' and self.target.startswith('udp')
+        self.datagram = self.kind == 'net' and self.target.startswith(_UDP)
         # the encoder writes through this object (file.write); its seq and sign state live here
         self.mav = mavlink.MAVLink(self, srcSystem=source_system, srcComponent=source_component)
+        self.signing = signing_key is not None
+        if signing_key is not None:
+            sign_outgoing(self.mav, signing_key, signing_link_id)
 
     @property
     def is_open(self) -> bool:
         return self._port is not None
+
+    def _open(self):
+        if self.kind == 'serial':
+            return open_serial(self.target, self.baud, self.mav.srcSystem, self.mav.srcComponent)
+        if self.datagram:
+            scheme, host, port = self.target.split(':')
+            return UdpPort(scheme, host, int(port))
+        return mavutil.mavlink_connection(self.target, source_system=self.mav.srcSystem,
+                                          source_component=self.mav.srcComponent, retries=0, reconnect_delay=0)
 
     def ensure_open(self) -> bool:
         if self._port is not None:
@@ -135,37 +115,27 @@ class Connection:
             return False
         self._next_attempt = now + self.reconnect_interval_s
         try:
-            if self.kind == 'serial':
-                self._port = SerialPort(self.target, self.baud)
-            else:
-                self._port = mavutil.mavlink_connection(self.target, source_system=self.mav.srcSystem,
-                                                        source_component=self.mav.srcComponent, retries=0,
-                                                        reconnect_delay=0)
-        except (OSError, ValueError) as exc:
+            self._port = self._open()
+        except (OSError, ValueError) as exc:  # serial.SerialException is an OSError
             self.error = f'cannot open {self.url}: {getattr(exc, "strerror", None) or exc}'
             self._port = None
             return False
-        if self.datagram:
-            try:  # room for a burst of datagrams while the reader is descheduled
-                self._port.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
-            except OSError:
-                pass
         self.opens += 1
         self.error = ''
         return True
 
     def _fd(self) -> Optional[int]:
         p = self._port
-        if isinstance(p, SerialPort):
-            return p.fd
+        if isinstance(p, UdpPort):
+            return p.fileno()
         port = getattr(p, 'port', None)
         if port is not None:
             return port.fileno()
         return getattr(p, 'fd', None)
 
-    def read(self, timeout_s: float, wake_fd: Optional[int] = None) -> List[Tuple[bytes, bool]]:
-        """Chunks received within timeout_s, each with end_of_packet (a whole datagram). A byte on wake_fd
-        ends the wait early (something is to be sent)."""
+    def read(self, timeout_s: float, wake_fd: Optional[int] = None) -> List[Chunk]:
+        """Chunks received within timeout_s: (bytes, end_of_packet: a whole datagram, sender address or
+        None). A byte on wake_fd ends the wait early (something is to be sent)."""
         if not self.ensure_open():
             time.sleep(min(timeout_s, 0.05))
             return []
@@ -188,51 +158,47 @@ class Connection:
             self._lost(f'{self.url}: {getattr(exc, "strerror", None) or exc}')
         return []
 
-    def _read_ready(self) -> List[Tuple[bytes, bool]]:
+    def _read_ready(self) -> List[Chunk]:
         p = self._port
-        if isinstance(p, SerialPort):
-            data = p.read()
-            return [(data, False)] if data else []
-        if self.datagram:
-            out = []
-            for _ in range(256):
-                data = p.recv()
-                if not data:
-                    break
-                out.append((bytes(data), True))
-            return out
-        sock = getattr(p, 'port', None)  # tcp / tcpin: read the socket ourselves to see EOF
-        if sock is None:
-            p.recv(1)  # tcpin: accept a client
-            return []
-        try:
-            data = sock.recv(4096)
-        except BlockingIOError:
-            return []
-        except OSError as exc:
-            if exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK):
-                return []
-            raise LinkLost(f'tcp: {exc.strerror}') from None
-        if not data:
-            raise LinkLost('tcp: peer closed the connection')
-        return [(data, False)]
+        if isinstance(p, UdpPort):
+            return [(data, True, addr) for data, addr in p.receive()]
+        if self.kind == 'serial':
+            data = read_serial(p)
+            return [(data, False, None)] if data else []
+        return read_tcp(p)
+
+    def accept_peer(self, addr) -> None:
+        """The datagram from addr carried an accepted autopilot frame: answer that address."""
+        p = self._port
+        if isinstance(p, UdpPort) and addr is not None:
+            p.accept_peer(addr)
+
+    @property
+    def peer(self) -> str:
+        p = self._port
+        addr = getattr(p, 'peer', None) or getattr(p, 'dest', None)
+        return f'{addr[0]}:{addr[1]}' if addr else ''
 
     def write(self, buf: bytes) -> None:
         p = self._port
         if p is None:
             return
         try:
-            p.write(bytes(buf))
+            if self.kind == 'serial':
+                write_serial(p, bytes(buf))
+            else:
+                p.write(bytes(buf))
         except LinkLost as exc:
             self._lost(str(exc))
         except OSError as exc:
             self._lost(f'{self.url}: write: {exc.strerror}')
 
     def send(self, msg) -> None:
-        """Pack (own seq, MAVLink 2) and write one message; safe from several threads."""
+        """Pack (own seq, MAVLink 2, signed with a key) and write one message; safe from several threads."""
         with self._lock:
             if self._port is None:
                 return
+            refresh_timestamp(self.mav)
             self.mav.send(msg)
 
     def _lost(self, why: str) -> None:

@@ -3,6 +3,8 @@
 Thin shell over kite_control.mavlink.bridge.Bridge, whose own I/O thread reads the link and publishes
 telemetry as it is decoded; the executor (multi-threaded, so a release waiting for its ack blocks
 nothing else) only carries set-points, winch state, the release service and the 1 Hz reports.
+Frames from anyone but the autopilot (target_system/target_component), and unsigned ones when a
+signing_key_file is set, are dropped and counted on /diagnostics (a WARN while they keep coming).
 """
 from __future__ import annotations
 
@@ -27,8 +29,9 @@ from kite_interfaces.msg import GliderState, LinkStatus, PitchSetpoint, WinchSta
 from kite_interfaces.srv import ReleaseCable
 
 PARAMS = [
-    ParamSpec('fcu_url', 'udpin:0.0.0.0:14550', 'pymavlink connection: udpin:/udpout:/tcp:HOST:PORT or a serial '
-              'device such as /dev/ttyUSB0 (with fcu_baud)', read_only=True),
+    ParamSpec('fcu_url', 'udpin:127.0.0.1:14550', 'pymavlink connection: udpin:/udpout:/tcp:HOST:PORT or a serial '
+              'device such as /dev/ttyUSB0 (with fcu_baud); udpin listens on this machine only unless another '
+              'address is given', read_only=True),
     ParamSpec('fcu_baud', 57600, 'serial baud rate, bit/s (serial fcu_url only)', 9600, 921600, read_only=True),
     ParamSpec('system_id', 255, 'MAVLink system id of this bridge (a ground station)', 1, 255, read_only=True),
     ParamSpec('component_id', 190, 'MAVLink component id of this bridge (190: MISSIONPLANNER)', 1, 255,
@@ -52,6 +55,9 @@ PARAMS = [
               read_only=True),
     ParamSpec('reconnect_interval_s', 1.0, 're-open the link this often after a loss, s', 0.1, 30.0,
               read_only=True),
+    ParamSpec('signing_key_file', '', 'MAVLink 2 signing key file (64 hex digits, or a passphrase whose SHA-256 '
+              'is the key); set: every frame sent is signed and unsigned frames are refused', read_only=True),
+    ParamSpec('signing_link_id', 0, 'link id in the signatures this bridge sends', 0, 255, read_only=True),
 ]
 
 IMU_FRAME, FIX_FRAME = 'glider', 'glider_gps'
@@ -72,10 +78,15 @@ class BridgeNode(Node):
             heartbeat_timeout_s=p['heartbeat_timeout_s'], setpoint_rate_hz=p['setpoint_rate_hz'],
             setpoint_stale_s=p['setpoint_stale_s'], spoiler_actuator=p['spoiler_actuator'],
             winch_status_rate_hz=p['winch_status_rate_hz'],
-            max_publish_rate_hz=p['max_publish_rate_hz'], reconnect_interval_s=p['reconnect_interval_s'])
+            max_publish_rate_hz=p['max_publish_rate_hz'], reconnect_interval_s=p['reconnect_interval_s'],
+            signing_key_file=p['signing_key_file'], signing_link_id=p['signing_link_id'])
         self.bridge = Bridge(settings, self._publish, self._report_error)
+        self._refused_seen = 0
         if self.bridge.conn.config_error:  # the node stays up, without a link, and says why
             self.get_logger().error(f'no MAVLink connection: {self.bridge.conn.config_error}')
+        for warning in (self.bridge.signing_warning, self.bridge.status()['exposure']):
+            if warning:
+                self.get_logger().warning(warning)
         # best effort: matches reliable and best-effort publishers alike; only the latest value matters
         self.create_subscription(PitchSetpoint, '/glider/pitch_setpoint', self._on_pitch, qos_profile_sensor_data)
         self.create_subscription(WinchState, '/winch/state', self._on_winch, qos_profile_sensor_data)
@@ -87,7 +98,7 @@ class BridgeNode(Node):
         self.bridge.start()
         self.get_logger().info(f'mavlink_bridge on {settings.fcu_url} as {settings.system_id}/'
                                f'{settings.component_id}, autopilot {settings.target_system}/'
-                               f'{settings.target_component}')
+                               f'{settings.target_component}, signing {"on" if self.bridge.signature else "off"}')
 
     # --- from the I/O thread
     def _publish(self, names: set) -> None:
@@ -189,6 +200,12 @@ class BridgeNode(Node):
             level, text = WARN, 'waiting for the autopilot HEARTBEAT'
         if level == OK and (st['handler_errors'] or st['flood_windows']):
             level, text = WARN, text + '; see counters'
+        refused = st['foreign_messages'] + st['unsigned_refused'] + st['bad_signature'] + st['replayed']
+        if refused > self._refused_seen and level != ERROR:  # someone else is talking on the link
+            level = WARN
+            why = st['last_foreign'] or 'signature'
+            text += f'; {refused - self._refused_seen} frames not from the autopilot refused ({why})'
+        self._refused_seen = refused
         age = st['last_heartbeat_age_s']
         st['last_heartbeat_age_s'] = 'inf' if math.isinf(age) else age
         return level, text, st

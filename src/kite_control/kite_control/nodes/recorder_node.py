@@ -1,7 +1,9 @@
 """The recorder: every topic (or a list) through raw subscriptions into a rosbag2-compatible MCAP bag.
 
 New topics are picked up while running (graph polled every discovery_period_s). SIGINT/SIGTERM
-finish the bag (summary, metadata.yaml); a SIGKILL loses at most about flush_period_s of data.
+finish the bag (summary, metadata.yaml); a SIGKILL loses at most about flush_period_s of data, a
+power cut at most fsync_period_s: the file is fsynced on that period, and at once on a controller
+mode or phase change, a controller safety flag or an ERROR on /diagnostics (bag/sync_triggers.py).
 The bag's folder, file, size and message count are on /diagnostics.
 
 /recorder/record (std_srvs/SetBool) is the console's Record/Stop: false finishes the current bag
@@ -14,6 +16,7 @@ import os
 import time
 from typing import Dict
 
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import SetBool
@@ -23,11 +26,14 @@ from kite_common.drain import drain
 from kite_common.main import run_node
 from kite_common.node_params import ParamTable
 from kite_common.params import ParamSpec
+from kite_control.bag.durable import BagExists
 from kite_control.bag.mcap_writer import BagWriter, qos_profile_dict, qos_yaml
 from kite_control.bag.msgdefs import cached_definition
 from kite_control.bag.qos import adapted_subscription, topic_list
 from kite_control.bag.storage import BagError, TopicInfo
+from kite_control.bag.sync_triggers import SyncTriggers
 from kite_control.bag.types import message_class
+from kite_interfaces.msg import ControllerStatus
 
 PARAMS = [
     ParamSpec('output_dir', 'bags', 'folder in which each recording gets its own bag folder'),
@@ -37,6 +43,8 @@ PARAMS = [
     ParamSpec('max_bag_duration_s', 0.0, 'start a new file after this long, s (0: never)', 0.0, 1e6),
     ParamSpec('flush_period_s', 0.5, 'write the open chunk at least this often: the most a crash loses, s',
               0.05, 1.0),
+    ParamSpec('fsync_period_s', 2.0, 'fsync the file at least this often: the most a power cut loses, s '
+              '(at once too on a mode or phase change, a safety flag or an ERROR on /diagnostics)', 0.2, 30.0),
     ParamSpec('discovery_period_s', 0.5, 'how often the graph is checked for new topics, s', 0.1, 10.0),
     ParamSpec('queue_depth', 1000, 'subscription queue depth per topic', 10, 100000),
     ParamSpec('record_on_start', True, 'start recording at once (false: wait for /recorder/record true)'),
@@ -114,6 +122,11 @@ class Recorder(Node):
         # subscribed even while not recording (or after a failure): /recorder/record true starts at once
         self.create_timer(p['discovery_period_s'], self._discover)
         self.create_timer(min(0.25, p['flush_period_s'] / 2), self._tick)
+        # fsync on its own grid (a late tick does not stretch the period) and at once on the moments that matter
+        self.triggers, self.syncs, self.last_sync_reason = SyncTriggers(), 0, ''
+        self.create_timer(p['fsync_period_s'], lambda: self._sync(''))
+        self.create_subscription(ControllerStatus, '/controller/status', self._on_status, 10)
+        self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 50)
         self._discover()
 
     def _new_folder(self) -> str:
@@ -130,13 +143,20 @@ class Recorder(Node):
 
     def _start_bag(self) -> bool:
         p = self.params
-        self.folder = self._new_folder()
-        try:
-            self.bag = BagWriter(self.folder, p['max_bag_size_mb'], p['max_bag_duration_s'],
-                                 flush_period_s=p['flush_period_s'])
-        except BagError as exc:
-            self.error = str(exc)
-            self.get_logger().error(f'cannot record: {exc}')
+        self.bag, self.error = None, ''
+        for _ in range(100):  # another recorder may take the same name in the same second: the next one
+            self.folder = self._new_folder()
+            try:
+                self.bag = BagWriter(self.folder, p['max_bag_size_mb'], p['max_bag_duration_s'],
+                                     flush_period_s=p['flush_period_s'], fsync_period_s=p['fsync_period_s'])
+                break
+            except BagExists as exc:
+                self.error = str(exc)
+            except BagError as exc:
+                self.error = str(exc)
+                break
+        if self.bag is None:
+            self.get_logger().error(f'cannot record: {self.error}')
             self.recording = False
             return False
         for info, msgdef in self.topic_infos.values():
@@ -218,13 +238,39 @@ class Recorder(Node):
         except (OSError, BagError) as exc:  # disk full, folder gone: say so, keep the node up
             self._fail(exc)
 
-    def _tick(self) -> None:
+    def _with_bag(self, action) -> bool:
+        """action(bag) while recording; a disk or folder error ends the bag and is reported. True: done."""
         if self.bag is None:
-            return
+            return False
         try:
-            self.bag.tick()
+            action(self.bag)
         except (OSError, BagError) as exc:
             self._fail(exc)
+            return False
+        return True
+
+    def _tick(self) -> None:
+        self._with_bag(BagWriter.tick)
+
+    def _sync(self, reason: str) -> None:
+        """fsync now: on the period ('') or because of an event (the reason is logged)."""
+        if not self._with_bag(BagWriter.sync):
+            return
+        self.syncs += 1
+        if reason:
+            self.last_sync_reason = reason
+            self.get_logger().info(f'bag fsynced: {reason}')
+
+    def _on_status(self, msg: ControllerStatus) -> None:
+        reason = self.triggers.controller(msg.mode, msg.phase, msg.limit_flags)
+        if reason:
+            self._sync(reason)
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        reason = self.triggers.diagnostics((s.name, s.level[0] if isinstance(s.level, bytes) else s.level)
+                                           for s in msg.status)
+        if reason:
+            self._sync(reason)
 
     def _fail(self, exc: Exception) -> None:
         self.error = f'writing {self.folder} failed: {exc}'
@@ -241,14 +287,29 @@ class Recorder(Node):
             return OK, 'not recording (start with /recorder/record true)', values
         values = {'recording': 'true', 'bag': self.folder, 'file': os.path.basename(self.bag.current.path),
                   'size_mb': f'{self.bag.size_bytes / 1e6:.3f}', 'messages': self.bag.message_count,
-                  'files': len(self.bag.finished_files) + 1, 'topics': len(self.subs), 'scheduling': self.scheduling}
+                  'files': len(self.bag.finished_files) + 1, 'topics': len(self.subs), 'scheduling': self.scheduling,
+                  'fsyncs': self.syncs, 'last_fsync_reason': self.last_sync_reason}
         if self.skipped:
             values['skipped'] = '; '.join(f'{t}: {w}' for t, w in self.skipped.items())
             return WARN, f'recording {len(self.subs)} topics, {len(self.skipped)} skipped', values
         return OK, f'recording {len(self.subs)} topics into {os.path.basename(self.folder)}', values
 
     def before_exit(self) -> None:
+        self._take_queued()
         self._finish_bag()
+
+    def _take_queued(self) -> None:
+        """At a stop, what the subscriptions hold already goes into the bag too (in arrival order), so
+        the last messages of the other nodes, stopped just before, are not left in the queues."""
+        queued = []
+        for topic, sub in self.subs.items():
+            try:
+                queued += [(info.get('received_timestamp') or 0, topic, data, info)
+                           for data, info in drain(sub, raw=True, limit=100_000)]
+            except Exception as exc:  # noqa: BLE001 - a context already shut down: keep what was written
+                self.get_logger().warning(f'{topic}: queued messages not taken at the stop: {exc}')
+        for _t, topic, data, info in sorted(queued, key=lambda q: q[0]):
+            self._on_message(topic, data, info)
 
 
 def main(args=None) -> int:
