@@ -123,3 +123,21 @@ def test_pitch_schedule_figure_6_4():
     d, r = math.radians(20), math.radians(1)
     assert pitch_schedule(PHASE_REEL_OUT, d, r) == d
     assert pitch_schedule(PHASE_REEL_IN, d, r) == r
+
+
+def test_the_adaptive_reel_in_slows_as_the_tether_nears_the_vertical():
+    from kite_control.control.adaptive import AdaptivePolicy
+    from kite_control.control.glider import GliderInfo
+    from kite_control.control.settings import ControllerSettings
+    s = ControllerSettings()
+    a = s.adaptive
+    pol = AdaptivePolicy(a, s.winch, s.limits, s.cycle)
+
+    def at(theta_rad, link=True):
+        return pol.over_winch_factor(GliderInfo(0.0, link, 100.0 * math.cos(theta_rad), 22.0), 100.0)
+
+    assert at(a.reel_in_angle_full_rad + 0.1) == 1.0
+    assert at(a.reel_in_angle_stop_rad - 0.05) == 0.0
+    mid = 0.5 * (a.reel_in_angle_full_rad + a.reel_in_angle_stop_rad)
+    assert at(mid) == pytest.approx(0.5)
+    assert at(0.0, link=False) == 1.0        # no telemetry: the speed loop alone

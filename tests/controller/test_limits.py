@@ -7,7 +7,8 @@ from kite_control.control.settings import ControllerSettings
 # pinned so the tests do not move with the defaults
 S = ControllerSettings().with_values({'cycle.cable_min_m': 200.0, 'cycle.cable_max_m': 300.0,
                                       'limits.cable_hard_min_m': 100.0,
-                                     'limits.cable_hard_max_m': 450.0, 'launch.max_cable_m': 150.0})
+                                     'limits.cable_hard_max_m': 450.0, 'launch.max_cable_m': 150.0,
+                                      'limits.tension_max_n': 0.0})   # the tension cap has its own test
 R, KE = S.winch.resistance_ohm, S.winch.k_e_vs_per_rad
 PEAK = S.limits.main_current_peak_a - S.limits.main_current_margin_a       # 29 - 3 = 26 A: the set-point under the trip
 
@@ -36,6 +37,20 @@ def test_peak_current_clips_voltage_window():
     v, _, flags = lim.apply(0.0, 0.0, x(omega=400.0))       # braking: 0 V at 400 rad/s = -111 A
     assert (v - KE * 400.0) / R == pytest.approx(-PEAK)
     assert flags & L.LIMIT_CURRENT_PEAK
+
+
+def test_tension_cap_lowers_the_current_limit_while_flying_only():
+    capped = S.with_values({'limits.tension_max_n': 150.0, 'limits.tension_cap_margin_n': 25.0})
+    per_a = capped.winch.winch_ratio_per_m * capped.winch.k_t_nm_per_a      # eq 3.24: N of tension per A
+    cap = 125.0 / per_a
+    assert cap < PEAK
+    lim = limits_of(capped)
+    v, _, flags = lim.apply(0.0, 0.0, x(omega=400.0))       # braking at 400 rad/s: the cap, not the peak
+    assert (v - KE * 400.0) / R == pytest.approx(-cap)
+    assert flags & L.LIMIT_TENSION_HIGH and not flags & L.LIMIT_CURRENT_PEAK
+    v, _, flags = lim.apply(0.0, 0.0, x(omega=400.0, flying=False))
+    assert (v - KE * 400.0) / R == pytest.approx(-PEAK)
+    assert not flags & L.LIMIT_TENSION_HIGH
 
 
 def test_continuous_current_i2t_lowers_limit_after_overload():

@@ -13,7 +13,8 @@ from kite_control.control.settings import ControllerSettings
 S = ControllerSettings().with_values({'cycle.cable_min_m': 200.0, 'cycle.cable_max_m': 300.0,
                                       'limits.cable_hard_min_m': 100.0,
                                      'limits.cable_hard_max_m': 450.0, 'launch.max_cable_m': 150.0,
-                                     'adaptive.cable_max_m': 0.0})
+                                     'adaptive.cable_max_m': 0.0,
+                                     'envelope.enabled': False, 'limits.tension_max_n': 0.0})  # own tests
 
 
 def machine(t=0.0, **kw):
@@ -383,6 +384,7 @@ def test_adaptive_pitch_comes_down_when_airspeed_is_low():
     guard = S.adaptive.airspeed_gain_rad_per_mps * (S.adaptive.min_airspeed_mps - 16.0)
     assert fast.last.pitch_setpoint_rad == pytest.approx(S.adaptive.pitch_deploy_rad)
     assert slow.last.pitch_setpoint_rad == pytest.approx(S.adaptive.pitch_deploy_rad - guard)
+    assert slow.limit_flags & P.L.LIMIT_AIRSPEED_LOW and not fast.limit_flags & P.L.LIMIT_AIRSPEED_LOW
 
 
 def test_settings_refuse_bad_values_with_reason():

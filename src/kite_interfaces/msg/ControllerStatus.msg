@@ -22,6 +22,9 @@ uint32 LIMIT_LINK_LOST = 128          # autopilot link lost
 uint32 LIMIT_DRIVER_FAULT = 256       # the driver reports a fault
 uint32 LIMIT_CABLE_BREAK = 512        # cable break detected (estimated tension lost while flying)
 uint32 LIMIT_STALL = 1024             # glider stall detected (low airspeed, nose above the set-point)
+uint32 LIMIT_TENSION_HIGH = 2048      # main current capped at the steady tension of Table 7.5's 150 N
+uint32 LIMIT_AIRSPEED_LOW = 4096      # pitch set-point lowered: airspeed near the stall
+uint32 LIMIT_ENVELOPE = 8192          # pitch set-point trimmed to hold the tension inside its bounds
 
 std_msgs/Header header
 uint8 mode                            # MODE_*

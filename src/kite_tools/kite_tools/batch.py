@@ -28,6 +28,7 @@ from kite_sim.plant import Plant
 from kite_sim.scenario import load_scenario
 
 TELEMETRY_PERIOD_S = 0.2          # MP2028 telemetry at 5 Hz (thesis Table 8.4)
+TENSION_MIN_N, TENSION_MAX_N = 5.0, 150.0   # thesis Table 7.5, the prototype's practical limits
 # scenario controller-section keys that are not settings: the cycle to run and the thesis's figures
 BATCH_KEYS = ('mode', 'thesis_mech_w', 'thesis_elec_w', 'thesis_efficiency')
 MODES = {'auto': P.MODE_AUTO, 'adaptive': P.MODE_ADAPTIVE, 'stop': P.MODE_STOP, 'deploy': P.MODE_DEPLOY,
@@ -68,12 +69,16 @@ class _Figures:
         self.min_tension, self.cable_min, self.cable_max = math.inf, math.inf, -math.inf
         self.events_seen, self.slack_s, self.aero_out_s, self.max_alpha = 0, 0.0, 0.0, -math.inf
         self.i2_s, self.cycling_s = 0.0, 0.0    # main current squared over the cycling time: the rms the motor sees
+        self.stall_s, self.peak_current_a, self.max_tension = 0.0, 0.0, -math.inf
+        self.tension_low_s = self.tension_high_s = 0.0
         self.rec = {k: [] for k in TRACE_KEYS}
 
     def add(self, t: float, dt: float, truth, pm: P.PhaseMachine) -> None:
         self.events_seen |= truth.events
         if truth.events & EVENT_SLACK:
             self.slack_s += dt
+        if truth.events & EVENT_STALL:
+            self.stall_s += dt
         airborne = not truth.on_ground and truth.launched
         cycling = pm.mode in P.CYCLING_MODES
         self.cycles.update(t, dt, pm.phase if cycling else 0, truth.tension_n * truth.cable_speed_mps,
@@ -85,6 +90,10 @@ class _Figures:
             self.i2_s += truth.main_current_a ** 2 * dt
             self.cycling_s += dt
             self.min_tension = min(self.min_tension, truth.tension_n)
+            self.max_tension = max(self.max_tension, truth.tension_n)
+            self.tension_low_s += dt if truth.tension_n < TENSION_MIN_N else 0.0
+            self.tension_high_s += dt if truth.tension_n > TENSION_MAX_N else 0.0
+            self.peak_current_a = max(self.peak_current_a, abs(truth.main_current_a))
             self.cable_min = min(self.cable_min, truth.cable_length_m)
             self.cable_max = max(self.cable_max, truth.cable_length_m)
 
@@ -98,7 +107,9 @@ class _Figures:
 
     def summary(self) -> Dict[str, object]:
         return {
-            'min_tension_n': fin(self.min_tension),
+            'min_tension_n': fin(self.min_tension), 'max_tension_n': fin(self.max_tension),
+            'tension_below_5n_s': self.tension_low_s, 'tension_above_150n_s': self.tension_high_s,
+            'stall_time_s': self.stall_s, 'peak_main_current_a': self.peak_current_a,
             'crashed': bool(self.events_seen & EVENT_CRASH), 'stalled': bool(self.events_seen & EVENT_STALL),
             'slack': bool(self.events_seen & EVENT_SLACK), 'slack_time_s': self.slack_s,
             'aero_out_of_range_s': self.aero_out_s,

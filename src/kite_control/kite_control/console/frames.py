@@ -19,6 +19,9 @@ LIMIT_TEXT = {
     C.LIMIT_TENSION_LOW: 'tension low', C.LIMIT_VOLTAGE: 'voltage demand clipped',
     C.LIMIT_STALE_ESTIMATE: 'winch state stale', C.LIMIT_LINK_LOST: 'autopilot link lost',
     C.LIMIT_DRIVER_FAULT: 'driver fault', C.LIMIT_CABLE_BREAK: 'cable break', C.LIMIT_STALL: 'glider stall',
+    C.LIMIT_TENSION_HIGH: 'current capped at the 150 N tension limit',
+    C.LIMIT_AIRSPEED_LOW: 'pitch lowered: airspeed near the stall',
+    C.LIMIT_ENVELOPE: 'reel-out pitch trimmed to hold tension and speed in bounds',
 }
 LEVEL_NAMES = {0: 'ok', 1: 'warn', 2: 'error', 3: 'stale'}
 

@@ -83,13 +83,26 @@ class AdaptivePolicy:
         i = s.tension_per_speed2 * v * v / (w.winch_ratio_per_m * w.k_t_nm_per_a)
         return max(s.min_current_a, min(self.limits.main_current_peak_a, i))
 
-    def reel_in_current_a(self, cable_speed_mps: float, battery_voltage_v: float, dt_s: float) -> float:
+    def reel_in_current_a(self, cable_speed_mps: float, battery_voltage_v: float, dt_s: float,
+                          glider: Optional[GliderInfo] = None, cable_length_m: float = 0.0) -> float:
         """Speed loop: more reel-in current while slower than the target speed (speeds negative)."""
         s, w, v_lim = self.s, self.winch, self.limits.main_voltage_max_v
         v_battery = battery_voltage_v if battery_voltage_v > 1.0 else v_lim
         v_max = 0.9 * min(v_battery, v_lim) / (w.k_e_vs_per_rad * w.winch_ratio_per_m)
-        self.target_speed_mps = -min(s.reel_in_speed_mps, v_max)
+        self.target_speed_mps = -min(s.reel_in_speed_mps, v_max) * self.over_winch_factor(glider, cable_length_m)
         return self.reel_in_loop.update(cable_speed_mps - self.target_speed_mps, dt_s)
+
+    def over_winch_factor(self, glider: Optional[GliderInfo], cable_length_m: float) -> float:
+        """The reel-in's share of its speed the tether's angle allows: reeling in tilts the lift upwind by
+        atan(v / v_w), which carries a glider whose lift-to-drag ratio exceeds v_w / v over the winch; so the
+        reel-in slows as the tether nears the vertical (1 at reel_in_angle_full_rad, 0 at reel_in_angle_stop_rad)
+        and the glider's drag and weight take it back downwind."""
+        s = self.s
+        if glider is None or not glider.link_ok or cable_length_m <= 1.0:
+            return 1.0
+        theta = math.acos(max(-1.0, min(1.0, glider.relative_altitude_m / cable_length_m)))
+        span = max(1e-6, s.reel_in_angle_full_rad - s.reel_in_angle_stop_rad)
+        return max(0.0, min(1.0, (theta - s.reel_in_angle_stop_rad) / span))
 
     def trim_reel_in_pitch(self, tension_n: float, glider: Optional[GliderInfo], dt_s: float) -> float:
         """Integral trim of the reel-in pitch: down while the tension is above its target, up while below

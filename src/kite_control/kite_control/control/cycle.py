@@ -38,6 +38,7 @@ class Cycle:
         self.now = SetPoints.of(settings)
         self.phase = PHASE_NONE
         self.reeling_in = False    # ADAPTIVE: the reel-in's brake has handed over to the speed loop
+        self.airspeed_low = False  # ADAPTIVE: its airspeed guard lowers the pitch now (LIMIT_AIRSPEED_LOW)
 
     def carry_over(self, old: 'Cycle') -> None:
         """A set-point change rebuilds the cycle: its phase, what ADAPTIVE learned and runs now are kept."""
@@ -101,11 +102,14 @@ class Cycle:
             return v, self.drives.storage(st, dt), pitch
         else:
             self.reeling_in = True     # the brake is over for this reel-in, even if the drum slows again
-            now.retrieve_current_a = ad.reel_in_current_a(st.cable_speed_mps, st.battery_voltage_v, dt)
+            now.retrieve_current_a = ad.reel_in_current_a(st.cable_speed_mps, st.battery_voltage_v, dt, glider,
+                                                          st.cable_length_m)
             now.pitch_retrieve_rad = ad.trim_reel_in_pitch(st.tension_n, glider, dt)
         now.pitch_deploy_rad = ad.pitch_out_rad()
         pitch = pitch_schedule(self.phase, now.pitch_deploy_rad, now.pitch_retrieve_rad)   # Figure 6.4
-        pitch = self.slew.step(ad.airspeed_guard(pitch, glider), last_pitch, dt)
+        guarded = ad.airspeed_guard(pitch, glider)
+        self.airspeed_low = guarded < pitch
+        pitch = self.slew.step(guarded, last_pitch, dt)
         if self.phase == PHASE_REEL_OUT and st.motor_speed_radps < 0.0:
             # still reeling in after the switch: no torque (V = back emf; the tension floor adds its small pull),
             # so the glider's pull reverses the drum (Figure 10.8's 0 V would brake it against the glider)

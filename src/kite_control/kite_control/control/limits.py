@@ -23,6 +23,7 @@ from typing import List, Optional, Tuple
 
 from kite_control.control.settings import LimitSettings
 from kite_model.contract import (  # noqa: F401 (the flags, for the callers of this module)
+    LIMIT_AIRSPEED_LOW,
     LIMIT_CABLE_BREAK,
     LIMIT_CABLE_MAX,
     LIMIT_CABLE_MIN,
@@ -32,6 +33,7 @@ from kite_model.contract import (  # noqa: F401 (the flags, for the callers of t
     LIMIT_LINK_LOST,
     LIMIT_STALE_ESTIMATE,
     LIMIT_STALL,
+    LIMIT_TENSION_HIGH,
     LIMIT_TENSION_LOW,
     LIMIT_VOLTAGE,
 )
@@ -140,6 +142,8 @@ class Limits:
         emf_ahead = k_e * (x.motor_speed_radps + x.motor_accel_radps2 * s.speed_lead_s)
         i_lim, i_flag = self.current_limit_a()
         flags = 0
+        if x.flying:
+            i_lim, i_flag = self._tension_cap(i_lim, i_flag)
         if x.flying:          # first: the cable-length rules below override it
             main_v, flags = self._tension_rules(main_v, x, emf, emf_ahead, i_lim)
         main_v, cable_flags = self._cable_rules(main_v, x, emf, i_lim)
@@ -149,6 +153,13 @@ class Limits:
             main_v = min(max(main_v, lo), hi)
         main_v, storage_v, v_flags = self._voltage_rules(main_v, storage_v, x)
         return main_v, storage_v, flags | cable_flags | v_flags
+
+    def _tension_cap(self, i_lim: float, flag: int) -> Tuple[float, int]:
+        """The current whose steady tension is limits.tension_max_n (eq 3.24): Table 7.5's highest tension."""
+        w, t_max = self.w, self.s.tension_max_n
+        t_cap = t_max - self.s.tension_cap_margin_n
+        cap = t_cap / (w.winch_ratio_per_m * w.k_t_nm_per_a) if t_max > 0.0 and t_cap > 0.0 else i_lim
+        return (cap, LIMIT_TENSION_HIGH) if cap < i_lim else (i_lim, flag)
 
     def _tension_rules(self, main_v: float, x: LimitInput, emf: float, emf_ahead: float,
                        i_lim: float) -> Tuple[float, int]:

@@ -16,6 +16,7 @@ from kite_control.control import limits as L
 from kite_control.control.cycle import Cycle, SetPoints
 from kite_control.control.cycles import CycleAccounting
 from kite_control.control.drives import Drives
+from kite_control.control.envelope import Envelope
 from kite_control.control.glider import GliderInfo
 from kite_control.control.launch_profile import launch_done, launch_voltages
 from kite_control.control.overrun import overrun_pitch
@@ -65,6 +66,7 @@ class PhaseMachine:
         self.limit_flags = 0
         self.demand = Demand(0.0, 0.0, settings.cycle.pitch_retrieve_rad)
         self._ctx = Context(0.0, None, None, 0)
+        self._law_pitch = self.demand.pitch_setpoint_rad
         self._old = (0.0, 0.0)            # voltages at the entry of STOP/FAULT (Figure 10.11 Vold)
         self._fault_hold = False          # FAULT holding the retrieve current (link lost) vs ramping
         self._fault_bits = 0              # LIMIT_* bits of a detection (supervision.py) that caused the FAULT
@@ -87,6 +89,10 @@ class PhaseMachine:
         if spoiler is not None:          # a set-point change does not jump the spoiler
             self.spoiler.fraction = spoiler.fraction
         self.accounting = getattr(self, 'accounting', None) or CycleAccounting()
+        old_env = getattr(self, 'envelope', None)
+        self.envelope = Envelope(s.envelope, s.winch)
+        if old_env is not None:          # the trim it holds survives a set-point change
+            self.envelope.trim_rad = old_env.trim_rad
         self.reactions = getattr(self, 'reactions', None) or Reactions(s)
         self.reactions.settings = self.reactions.supervision.settings = s
 
@@ -107,7 +113,7 @@ class PhaseMachine:
     # ----- operator requests -------------------------------------------------------------------
     def request_mode(self, mode: int, ctx: Optional[Context] = None,
                      after_launch: Optional[int] = None) -> Tuple[bool, str]:
-        ctx = ctx or self._ctx
+        ctx = self._ctx = ctx or self._ctx     # the freshest inputs: the new mode starts from them
         why = refusal(mode, self.mode, self.reason, ctx, self.settings)
         name = MODE_NAMES.get(mode, str(mode))
         if why:
@@ -161,7 +167,13 @@ class PhaseMachine:
         self._react(inp, ctx, glider)
         flags = inp.flags | (self._fault_bits if self.mode == MODE_FAULT else 0)
         main_v, storage_v, pitch = self._law(t_s, dt, state, glider)
+        self._law_pitch = pitch           # the laws slew from their own last pitch, not from the trimmed one
         fresh = state if state is not None and not inp.stale else None
+        if self.mode in FLYING_MODES:
+            pitch, env_flags = self.envelope.pitch(pitch, self._reel_out_pitch(), fresh, dt)
+            flags |= env_flags
+        if self.mode == MODE_ADAPTIVE and self.cycle.airspeed_low:
+            flags |= L.LIMIT_AIRSPEED_LOW
         pitch = self._overrun(fresh, pitch)
         if fresh is not None:
             main_v, storage_v, lim = self._limit(fresh, main_v, storage_v, dt)
@@ -176,6 +188,17 @@ class PhaseMachine:
                                       state.cable_length_m if state is not None else 0.0, dt)
         self.demand = Demand(main_v, storage_v, pitch, spoiler)
         return self.demand
+
+    def _reel_out_pitch(self) -> Optional[float]:
+        """The law's reel-out pitch set-point while it reels out, else None."""
+        if self.mode == MODE_DEPLOY:
+            return self.settings.cycle.pitch_deploy_rad
+        if self.mode in CYCLING_MODES and self.phase == PHASE_REEL_OUT:
+            return self.cycle.now.pitch_deploy_rad
+        return None
+
+    def _reeling_in_now(self) -> bool:
+        return self.mode == MODE_RETRIEVE or (self.mode in CYCLING_MODES and self.phase == PHASE_REEL_IN)
 
     def _pulling(self) -> bool:
         """A mode that pulls on a flying glider: the flying modes, or FAULT holding the retrieve law."""
@@ -210,7 +233,7 @@ class PhaseMachine:
     def _limit(self, state: StateEstimate, main_v: float, storage_v: float,
                dt: float) -> Tuple[float, float, int]:
         self.limits.observe(state.main_current_a, dt)
-        reel_in = self.mode == MODE_RETRIEVE or (self.mode in CYCLING_MODES and self.phase == PHASE_REEL_IN)
+        reel_in = self._reeling_in_now()
         x = L.LimitInput(state.cable_length_m, state.motor_speed_radps, state.main_current_a, state.tension_n,
                          state.battery_voltage_v, self._pulling(), self.mode == MODE_LAUNCH,
                          state.cable_accel_mps2 * self.settings.winch.winch_ratio_per_m,
@@ -259,7 +282,7 @@ class PhaseMachine:
             return d.retrieve(st, dt, c.retrieve_current_a), d.storage(st, dt), c.pitch_retrieve_rad
         if mode == MODE_DEPLOY:
             return d.deploy(st, c.deploy_current_a), d.storage(st, dt), c.pitch_deploy_rad
-        main_v, storage_v, pitch, turned = self.cycle.step(mode, dt, st, glider, self.demand.pitch_setpoint_rad)
+        main_v, storage_v, pitch, turned = self.cycle.step(mode, dt, st, glider, self._law_pitch)
         if turned:
             self.phase_entry_t = t_s
         return main_v, storage_v, pitch

@@ -57,6 +57,10 @@ class LimitSettings:         # limits.py: every demand, every mode
                                              'driver\'s heating model has 900 s)', 1.0, 7200.0)
     tension_margin_n: float = setting(5.0, 'tension margin above zero: below it the winch stops pulling, N',
                                       0.0, 500.0)
+    tension_max_n: float = setting(150.0, 'highest tension while flying, N (Table 7.5): the main current is capped '
+                                   'at the steady tension tension_cap_margin_n under it (0: no cap)', 0.0, 2000.0)
+    tension_cap_margin_n: float = setting(25.0, 'the current cap leaves this much of tension_max_n for the transients '
+                                          '(the envelope trims the pitch against those), N', 0.0, 500.0)
     main_voltage_max_v: float = setting(24.0, 'main drive voltage limit (and never above the battery), V', 0.0, 48.0)
     storage_voltage_max_v: float = setting(12.0, 'storage drive voltage limit outside launch, V', 0.0, 24.0)
     storage_overdrive_v: float = setting(24.0, 'storage drive voltage limit during launch (overdrive), V', 0.0, 48.0)
@@ -112,6 +116,10 @@ class AdaptiveSettings:      # adaptive.py
     tension_per_speed2: float = setting(9.0, 'reel-out law T = c*v^2: c, N*s^2/m^2', 0.1, 100.0)
     min_current_a: float = setting(2.0, 'lowest main current magnitude, A', 0.0, 40.0)
     reel_in_speed_mps: float = setting(4.1, 'reel-in speed target, m/s', 0.1, 20.0)
+    reel_in_angle_full_rad: float = setting(0.3, 'the reel-in runs at full speed while the tether is at least this far '
+                                            'from the vertical, rad', 0.0, 1.5)
+    reel_in_angle_stop_rad: float = setting(0.12, 'and stops when it is this close to the vertical (over the winch), '
+                                            'rad', 0.0, 1.5)
     reel_in_current_max_a: float = setting(10.0, 'highest reel-in current, A', 0.0, 40.0)
     speed_kp_a_per_mps: float = setting(3.0, 'reel-in speed loop gain, A per m/s', 0.0, 100.0)
     speed_ki_a_per_m: float = setting(3.0, 'reel-in speed loop integral gain, A per m', 0.0, 100.0)
@@ -152,6 +160,22 @@ class SpoilerSettings:       # spoiler.py, thesis 5.3 (ADAPTIVE's reel-in)
 
 
 @dataclass(frozen=True)
+class EnvelopeSettings:      # envelope.py: the reel-out governor, AUTO's and ADAPTIVE's alike
+    enabled: bool = setting(False, 'trim the reel-out pitch down while the drive cannot brake the reel-out or the '
+                            'tension is high (false: the laws alone)')
+    tension_high_n: float = setting(135.0, 'above this estimated reel-out tension the pitch trim comes down, N '
+                                    '(Table 7.5: 150)', 10.0, 2000.0)
+    voltage_fraction: float = setting(0.85, 'and above this fraction of the fastest reel-out the drive brakes at its '
+                                      'current (eq 3.25)', 0.1, 1.0)
+    excess_full: float = setting(0.2, 'an excess of this fraction of its bound trims at the full rate', 0.01, 10.0)
+    trim_down_rad_per_s: float = setting(0.08, 'fastest pitch-down trim rate, rad/s', 0.0, 5.0)
+    trim_recover_rad_per_s: float = setting(0.004, 'trim recovery rate once well inside both bounds, rad/s',
+                                            0.0, 5.0)
+    trim_min_rad: float = setting(-20 * DEG, 'the largest pitch-down trim, rad', -1.0, 0.0)
+    pitch_min_rad: float = setting(-6 * DEG, 'lowest trimmed pitch set-point, rad', -0.5, 0.6)
+
+
+@dataclass(frozen=True)
 class ControllerSettings:
     control_rate_hz: float = setting(50.0, 'rate of /winch/command, Hz', 1.0, 500.0)
     winch: WinchSettings = field(default_factory=WinchSettings)
@@ -162,6 +186,7 @@ class ControllerSettings:
     stall: StallSettings = field(default_factory=StallSettings)
     adaptive: AdaptiveSettings = field(default_factory=AdaptiveSettings)
     spoiler: SpoilerSettings = field(default_factory=SpoilerSettings)
+    envelope: EnvelopeSettings = field(default_factory=EnvelopeSettings)
 
     @property
     def winch_ratio_per_m(self) -> float:

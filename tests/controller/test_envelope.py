@@ -1,0 +1,88 @@
+"""The reel-out governor (envelope.py): a pitch ceiling learned from tension and reel-out speed."""
+import pytest
+
+from kite_control.control.envelope import Envelope
+from kite_control.control.settings import ControllerSettings
+from kite_control.estimation.base import StateEstimate
+from kite_model.contract import LIMIT_ENVELOPE
+
+S = ControllerSettings().with_values({'envelope.enabled': True})    # off by default (docs/controller.md)
+E = S.envelope
+OUT = 20 * 3.14159265 / 180       # the law's reel-out set-point
+
+
+def est(tension=80.0, speed=1.5, current=-10.0, battery=24.0, valid=True):
+    w = S.winch
+    return StateEstimate(0.0, 'lag', 150.0, speed, 0.0, speed * w.winch_ratio_per_m, tension, current, 0.0,
+                         battery, 0.0, 0.0, tension * speed, 0.0, 0.0, 0.0, valid)
+
+
+def fly(env, st, seconds, pitch=OUT, dt=0.02):
+    out = (pitch, 0)
+    for _ in range(int(seconds / dt)):
+        out = env.pitch(pitch, OUT, st, dt)
+    return out
+
+
+def test_inside_both_bounds_the_law_passes_untouched():
+    env = Envelope(E, S.winch)
+    assert fly(env, est(), 10.0) == (OUT, 0)
+    assert env.trim_rad == 0.0
+
+
+def test_high_tension_trims_the_ceiling_down_at_a_bounded_rate_and_says_so():
+    env = Envelope(E, S.winch)
+    pitch, flags = fly(env, est(tension=1.5 * E.tension_high_n), 3.0)
+    assert flags == LIMIT_ENVELOPE
+    assert pitch == pytest.approx(OUT + env.trim_rad)
+    assert -E.trim_down_rad_per_s * 3.0 <= env.trim_rad < -0.05
+    assert 'tension' in env.reason
+
+
+def test_a_reel_out_faster_than_the_drive_brakes_trims_too():
+    env = Envelope(E, S.winch)
+    fast = 1.2 * env.drive_speed_mps(est())
+    fly(env, est(speed=fast), 3.0)
+    assert env.trim_rad < -0.05
+
+
+def test_the_trim_stops_at_its_floor_and_the_pitch_at_its_minimum():
+    env = Envelope(E, S.winch)
+    pitch, _ = fly(env, est(tension=5 * E.tension_high_n), 60.0)
+    assert env.trim_rad == pytest.approx(E.trim_min_rad)
+    assert pitch == pytest.approx(max(E.pitch_min_rad, OUT + E.trim_min_rad))
+
+
+def test_the_trim_recovers_slowly_inside_the_bounds_and_never_above_the_law():
+    env = Envelope(E, S.winch)
+    fly(env, est(tension=1.5 * E.tension_high_n), 3.0)
+    fly(env, est(tension=0.5 * E.tension_high_n), 3.0)      # the low-passed excess comes back inside
+    trimmed = env.trim_rad
+    fly(env, est(tension=0.5 * E.tension_high_n), 5.0)
+    assert trimmed < env.trim_rad < 0.0
+    assert env.trim_rad - trimmed <= E.trim_recover_rad_per_s * 5.0 + 1e-9
+    fly(env, est(tension=0.5 * E.tension_high_n), 600.0)
+    assert env.trim_rad == 0.0
+
+
+def test_a_stale_estimate_or_another_phase_holds_the_trim():
+    env = Envelope(E, S.winch)
+    fly(env, est(tension=1.5 * E.tension_high_n), 3.0)
+    held = env.trim_rad
+    for _ in range(100):
+        env.pitch(OUT, OUT, None, 0.02)
+        env.pitch(OUT, OUT, est(tension=1.5 * E.tension_high_n, valid=False), 0.02)
+        assert env.pitch(0.02, None, est(tension=1.5 * E.tension_high_n), 0.02) == (0.02, 0)   # reel-in: not ours
+    assert env.trim_rad == held
+
+
+def test_a_pitch_below_the_ceiling_is_the_laws_own():
+    env = Envelope(E, S.winch)
+    fly(env, est(tension=1.5 * E.tension_high_n), 3.0)
+    low = OUT + env.trim_rad - 0.05          # the pitch-up out of a reel-in, still under the ceiling
+    assert env.pitch(low, OUT, est(), 0.02) == (low, 0)
+
+
+def test_disabled_it_never_acts():
+    env = Envelope(S.with_values({'envelope.enabled': False}).envelope, S.winch)
+    assert fly(env, est(tension=5 * E.tension_high_n), 10.0) == (OUT, 0)
