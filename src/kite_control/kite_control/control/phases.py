@@ -169,12 +169,8 @@ class PhaseMachine:
         main_v, storage_v, pitch = self._law(t_s, dt, state, glider)
         self._law_pitch = pitch           # the laws slew from their own last pitch, not from the trimmed one
         fresh = state if state is not None and not inp.stale else None
-        if self.mode in FLYING_MODES:
-            pitch, env_flags = self.envelope.pitch(pitch, self._reel_out_pitch(), fresh, dt)
-            flags |= env_flags
-        if self.mode == MODE_ADAPTIVE and self.cycle.airspeed_low:
-            flags |= L.LIMIT_AIRSPEED_LOW
-        pitch = self._overrun(fresh, pitch)
+        pitch, pitch_flags = _pitch_rules(self, pitch, fresh, dt)
+        flags |= pitch_flags
         if fresh is not None:
             main_v, storage_v, lim = self._limit(fresh, main_v, storage_v, dt)
             flags |= lim
@@ -188,17 +184,6 @@ class PhaseMachine:
                                       state.cable_length_m if state is not None else 0.0, dt)
         self.demand = Demand(main_v, storage_v, pitch, spoiler)
         return self.demand
-
-    def _reel_out_pitch(self) -> Optional[float]:
-        """The law's reel-out pitch set-point while it reels out, else None."""
-        if self.mode == MODE_DEPLOY:
-            return self.settings.cycle.pitch_deploy_rad
-        if self.mode in CYCLING_MODES and self.phase == PHASE_REEL_OUT:
-            return self.cycle.now.pitch_deploy_rad
-        return None
-
-    def _reeling_in_now(self) -> bool:
-        return self.mode == MODE_RETRIEVE or (self.mode in CYCLING_MODES and self.phase == PHASE_REEL_IN)
 
     def _pulling(self) -> bool:
         """A mode that pulls on a flying glider: the flying modes, or FAULT holding the retrieve law."""
@@ -222,18 +207,10 @@ class PhaseMachine:
             self.reason += r.reason
             self._fault_bits |= r.bits
 
-    def _overrun(self, state: Optional[StateEstimate], pitch: float) -> float:
-        if self.mode not in FLYING_MODES and self.mode != MODE_FAULT:
-            return pitch
-        nose_down, reason = overrun_pitch(state, pitch, self.settings.limits, MODE_NAMES[self.mode])
-        if reason and not self.reason.endswith('nose down'):
-            self.reason = reason
-        return nose_down
-
     def _limit(self, state: StateEstimate, main_v: float, storage_v: float,
                dt: float) -> Tuple[float, float, int]:
         self.limits.observe(state.main_current_a, dt)
-        reel_in = self._reeling_in_now()
+        reel_in = _reeling_in(self)
         x = L.LimitInput(state.cable_length_m, state.motor_speed_radps, state.main_current_a, state.tension_n,
                          state.battery_voltage_v, self._pulling(), self.mode == MODE_LAUNCH,
                          state.cable_accel_mps2 * self.settings.winch.winch_ratio_per_m,
@@ -327,6 +304,34 @@ class PhaseMachine:
         if self.mode != MODE_ADAPTIVE:        # ADAPTIVE reports what it chose, the rest the settings
             self.cycle.now = SetPoints.of(self.settings)
         return _status(self)
+
+
+def _reel_out_pitch(pm: PhaseMachine) -> Optional[float]:
+    """The law's reel-out pitch set-point while it reels out, else None."""
+    if pm.mode == MODE_DEPLOY:
+        return pm.settings.cycle.pitch_deploy_rad
+    if pm.mode in CYCLING_MODES and pm.phase == PHASE_REEL_OUT:
+        return pm.cycle.now.pitch_deploy_rad
+    return None
+
+
+def _reeling_in(pm: PhaseMachine) -> bool:
+    return pm.mode == MODE_RETRIEVE or (pm.mode in CYCLING_MODES and pm.phase == PHASE_REEL_IN)
+
+
+def _pitch_rules(pm: PhaseMachine, pitch: float, fresh: Optional[StateEstimate], dt: float) -> Tuple[float, int]:
+    """The law's pitch through the reel-out governor and the cable-overrun override; (pitch, LIMIT_* flags)."""
+    flags = 0
+    if pm.mode in FLYING_MODES:
+        pitch, flags = pm.envelope.pitch(pitch, _reel_out_pitch(pm), fresh, dt)
+    if pm.mode == MODE_ADAPTIVE and pm.cycle.airspeed_low:
+        flags |= L.LIMIT_AIRSPEED_LOW
+    if pm.mode not in FLYING_MODES and pm.mode != MODE_FAULT:
+        return pitch, flags
+    nose_down, reason = overrun_pitch(fresh, pitch, pm.settings.limits, MODE_NAMES[pm.mode])
+    if reason and not pm.reason.endswith('nose down'):
+        pm.reason = reason
+    return nose_down, flags
 
 
 def _status(pm: PhaseMachine) -> dict:
