@@ -3,6 +3,7 @@ project(kite_interfaces)
 
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
+find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 
@@ -25,7 +26,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/EStop.srv"
   "srv/ReleaseCable.srv"
   "srv/SimFault.srv"
-  DEPENDENCIES std_msgs geometry_msgs
+  "srv/SetCableLength.srv"
+  "srv/Jog.srv"
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -10,7 +10,8 @@ def test_loopback_detection():
 def test_non_loopback_bind_needs_a_token_to_serve():
     assert serve_refusal('127.0.0.1', '') is None
     assert 'token' in serve_refusal('0.0.0.0', '')
-    assert serve_refusal('0.0.0.0', 's3cret') is None
+    assert serve_refusal('0.0.0.0', 's3cret-s3cret-s3cret') is None
+    assert 'at least 16' in serve_refusal('0.0.0.0', 's3cret')   # a typed word is no secret
 
 
 def test_token_from_query_header_or_cookie():

@@ -28,7 +28,7 @@ import browser  # noqa: E402
 
 pytestmark = pytest.mark.integration
 NEUTRAL = 1500.0
-TOKEN = 'e2e-token-7f3a'
+TOKEN = 'e2e-token-7f3a-0c91d2'      # at least 16 characters (console/auth.py MIN_TOKEN_CHARS)
 
 
 def free_port(kind=socket.SOCK_STREAM) -> int:
@@ -61,11 +61,18 @@ class Graph:
         n = self.watcher.node
         n.create_subscription(HwServo, '/hw/servo', lambda m: self.servo.append(
             (time.time(), m.main_pulse_us, m.storage_pulse_us, m.engaged)), 50)
-        n.create_subscription(SimTruth, '/sim/truth', lambda m: self.truth.append(
-            (time.time(), m.main_pulse_us, m.storage_pulse_us, m.pulses_engaged)), 50)
+        self.events = []    # (wall time, SimTruth.events)
+        n.create_subscription(SimTruth, '/sim/truth', self._on_truth, 50)
         self.watcher.subscribe(OperatorCommand, '/console/commands')
         self.watcher.subscribe(WinchState, '/winch/state', keep=50)
         self.driver_kind = 'real'
+
+    def _on_truth(self, m):
+        self.truth.append((time.time(), m.main_pulse_us, m.storage_pulse_us, m.pulses_engaged))
+        self.events.append((time.time(), m.events))
+
+    def released(self, since: float = 0.0) -> bool:
+        return any(e & SimTruth.EVENT_RELEASED for t, e in self.events if t >= since)
 
     def start(self, *args, **kw):
         p = start_node(*args, **kw)
@@ -276,7 +283,8 @@ def test_estop_makes_the_simulator_see_neutral_pulses_within_200ms(graph, page):
 
 def test_network_console_refuses_requests_without_the_token(graph, chromium):
     base = f'http://127.0.0.1:{graph.net_port}'
-    assert wait_for(lambda: _status(base + '/?token=' + TOKEN) == 200, 20), graph.net_console.output()
+    assert wait_for(lambda: _status(base + '/', {'Authorization': 'Bearer ' + TOKEN}) == 200, 20), \
+        graph.net_console.output()
     assert _status(base + '/') == 401
     assert _status(base + '/console.js') == 401
     assert _status(base + '/?token=wrong') == 403
@@ -285,3 +293,44 @@ def test_network_console_refuses_requests_without_the_token(graph, chromium):
     assert resp.status == 401
     pg.goto(base + '/?token=' + TOKEN)          # with the token: page, assets (cookie) and WebSocket
     pg.wait_for_function('window.kiteConsole && kiteConsole.connected && kiteConsole.frames > 2', timeout=30000)
+
+
+def _ws_command(port, cmd, n=1):
+    """A bare WebSocket client (no page): send cmd, return the console's result."""
+    from websockets.sync.client import connect
+    with connect(f'ws://127.0.0.1:{port}/ws', open_timeout=10) as ws:
+        ws.send(json.dumps({**cmd, 'id': n}))
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:
+            m = json.loads(ws.recv(timeout=20))
+            if m['type'] == 'result' and m['id'] == n:
+                return m
+    raise AssertionError(f'no result for {cmd}')
+
+
+def test_release_without_the_servers_confirmation_leaves_the_tether_attached(graph, page):
+    """Last in this module: its second half releases the cable."""
+    assert graph.watcher.wait_for(lambda: graph.events, 10) and not graph.released()
+    res = _ws_command(graph.port, {'cmd': 'release_cable'})
+    assert not res['accepted'] and 'confirmation required' in res['message'], res
+    forged = _ws_command(graph.port, {'cmd': 'release_cable', 'nonce': res['confirm']['nonce']}, 2)   # another session
+    assert not forged['accepted'] and 'confirmation' in forged['message'], forged
+    rec = graph.watcher.wait_for_message('/console/commands', 5, lambda m: m.command == 'release_cable')
+    assert rec is not None and not rec.accepted and 'confirmation' in rec.result
+    # the tether stays attached for as long as a confirmation could have come back, and longer
+    t_check = time.time() + res['confirm']['ttl_s'] + 1.0
+    assert graph.watcher.wait_for(lambda: graph.events and graph.events[-1][0] > t_check, 30)
+    assert not graph.released(), 'the sim released the cable on an unconfirmed request'
+    # the page's two presses carry the nonce: the same request now does release (the refusal above was the
+    # rule). A loaded machine may let the armed button expire before the second click lands: press again.
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not page.evaluate(
+            "kiteConsole.results.some((m) => m.cmd === 'release_cable' && m.accepted)"):
+        page.locator('#release').click()
+        page.wait_for_function("document.getElementById('release').classList.contains('confirm')", timeout=30000)
+        assert 'Press again' in text(page, '#release')
+        page.locator('#release').click()
+        page.wait_for_function("!document.getElementById('release').classList.contains('pending')", timeout=30000)
+    results = page.evaluate("kiteConsole.results.filter((m) => m.cmd === 'release_cable')")
+    assert any(m['accepted'] for m in results), results
+    assert graph.watcher.wait_for(graph.released, 20), text(page, '#reason')

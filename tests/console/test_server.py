@@ -1,5 +1,6 @@
 """The console's web server with a stand-in backend (no ROS): files, WebSocket, token, commands."""
 import concurrent.futures
+import contextlib
 import json
 import urllib.error
 import urllib.request
@@ -32,6 +33,12 @@ class FakeBackend:
     def refused(self, cmd, origin, reason):
         self.refusals.append((cmd, reason))
 
+    def precheck(self, cmd):
+        return None
+
+    def controller_mode(self):
+        return 3     # RETRIEVE: leaving it needs no confirmation, leaving STOP would
+
 
 @pytest.fixture
 def server(request):
@@ -47,6 +54,21 @@ def _get(url, headers=None):
     req = urllib.request.Request(url, headers=headers or {})
     try:
         with urllib.request.urlopen(req, timeout=5) as r:
+            return r.status, r.read(), dict(r.headers)
+    except urllib.error.HTTPError as e:
+        return e.code, e.read(), dict(e.headers)
+
+
+class _NoRedirect(urllib.request.HTTPRedirectHandler):
+    def redirect_request(self, *args, **kwargs):
+        return None
+
+
+def _get_once(url, headers=None):
+    """One request, redirects not followed."""
+    try:
+        with urllib.request.build_opener(_NoRedirect).open(urllib.request.Request(url, headers=headers or {}),
+                                                          timeout=5) as r:
             return r.status, r.read(), dict(r.headers)
     except urllib.error.HTTPError as e:
         return e.code, e.read(), dict(e.headers)
@@ -108,8 +130,9 @@ def test_network_bind_refuses_requests_without_the_token(server):
     assert _get(base + '/')[0] == 401
     assert _get(base + '/console.js')[0] == 401
     assert _get(base + '/?token=wrong')[0] == 403
-    status, _, headers = _get(base + '/?token=s3cret')
-    assert status == 200 and 's3cret' in headers.get('Set-Cookie', '')
+    status, _, headers = _get_once(base + '/?token=s3cret&x=1')     # the token moves from the URL to a cookie
+    assert status == 303 and headers['Location'] == '/?x=1' and 's3cret' not in headers['Location']
+    assert 'kite_console_token=s3cret' in headers['Set-Cookie'] and 'HttpOnly' in headers['Set-Cookie']
     assert _get(base + '/console.js', {'Cookie': 'kite_console_token=s3cret'})[0] == 200
     with pytest.raises(InvalidStatus) as exc:
         connect(f'ws://127.0.0.1:{s.port}/ws', open_timeout=5)
@@ -154,3 +177,66 @@ def test_a_page_that_stops_acking_gets_no_queue_of_frames(server):
         nxt = json.loads(ws.recv(timeout=5))
         assert nxt['seq'] > got[-1]['seq']
     assert s.frames_skipped > 0
+
+
+def _result(ws, id_):
+    while True:
+        m = json.loads(ws.recv(timeout=5))
+        if m['type'] == 'result' and m['id'] == id_:
+            return m
+
+
+def test_release_runs_only_with_the_nonce_of_the_same_page(server):
+    s, backend = server
+    with connect(f'ws://127.0.0.1:{s.port}/ws', open_timeout=5) as ws, \
+            connect(f'ws://127.0.0.1:{s.port}/ws', open_timeout=5) as other:
+        ws.send(json.dumps({'cmd': 'release_cable', 'id': 1}))
+        first = _result(ws, 1)
+        assert not first['accepted'] and 'confirmation required' in first['message']
+        nonce = first['confirm']['nonce']
+        other.send(json.dumps({'cmd': 'release_cable', 'id': 2, 'nonce': nonce}))   # another page: refused
+        assert 'another page' in _result(other, 2)['message']
+        assert not [c for c, _o in backend.submitted if c.cmd == 'release_cable']
+        ws.send(json.dumps({'cmd': 'release_cable', 'id': 3, 'nonce': nonce}))
+        assert _result(ws, 3)['message'] == 'did release_cable'
+    assert [r for c, r in backend.refusals if c and c.cmd == 'release_cable' and 'confirmation required' in r]
+
+
+def test_rate_limit_counts_the_client_not_the_socket(server):
+    s, _ = server
+    with contextlib.ExitStack() as stack:
+        socks = [stack.enter_context(connect(f'ws://127.0.0.1:{s.port}/ws', open_timeout=5)) for _ in range(3)]
+        for i in range(15):
+            socks[i % 3].send(json.dumps({'cmd': 'set_mode', 'mode': 0, 'id': i}))
+        results = {}            # a refusal comes back at once, an executed command later: out of order
+        for k, ws in enumerate(socks):
+            want = set(range(k, 15, 3))
+            while not want <= results.keys():
+                m = json.loads(ws.recv(timeout=5))
+                if m['type'] == 'result':
+                    results[m['id']] = m
+        limited = [i for i in range(15) if 'too many commands' in results[i]['message']]
+    assert 3 <= len(limited) <= 5          # one burst of 10 for the client, not 10 per socket
+
+
+def test_pages_are_capped_per_client(server):
+    s, _ = server
+    with contextlib.ExitStack() as stack:
+        socks = [stack.enter_context(connect(f'ws://127.0.0.1:{s.port}/ws', open_timeout=5))
+                 for _ in range(s.cap.per_client)]
+        for w in socks:
+            assert json.loads(w.recv(timeout=5))['type'] == 'hello'
+        with pytest.raises(InvalidStatus) as exc:
+            connect(f'ws://127.0.0.1:{s.port}/ws', open_timeout=5)
+        assert exc.value.response.status_code == 503
+
+
+@pytest.mark.parametrize('server', [('0.0.0.0', 's3cret-s3cret-s3cret')], indirect=True)
+def test_wrong_tokens_are_throttled_per_client(server):
+    s, _ = server
+    base = f'http://127.0.0.1:{s.port}'
+    codes = [_get(base + f'/?token=guess{i}')[0] for i in range(s.fails.free + 1)]
+    assert codes[:s.fails.free] == [403] * s.fails.free and codes[-1] == 403
+    assert _get(base + '/?token=guess-more')[0] == 429          # locked out, whatever comes next
+    assert _get_once(base + '/?token=s3cret-s3cret-s3cret')[0] == 429
+    assert s.throttled_requests == 2

@@ -38,13 +38,14 @@ def test_bad_values_refused_naming_parameter_value_and_range():
 
 def test_every_numeric_parameter_has_a_range_and_a_unit_suffix():
     units = ('_s', '_a', '_v', '_us', '_us_per_s', '_a2s', '_radps', '_ohm', '_vs_per_rad', '_nm_per_a', '_m',
-             '_kgm2', '_nms_per_rad')
+             '_kgm2', '_nms_per_rad', '_counts')
+    gains = ('calibration.main_current_gain', 'calibration.storage_current_gain', 'calibration.battery_voltage_gain')
     for p in DRIVER_PARAMS:
         if p.kind in (int, float):
             assert p.min is not None and p.max is not None, p.name
             assert p.name.endswith(units) or p.name in ('winch.counts_per_rev', 'winch.gear_ratio', 'current_ratio_min',
                                                         'current_ratio_max', 'realtime_priority',
-                                                        'main_peak_readings'), p.name
+                                                        'main_peak_readings') + gains, p.name
 
 
 def test_inconsistent_overdrive_limits_are_widened_with_a_note():

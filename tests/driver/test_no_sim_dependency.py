@@ -17,7 +17,8 @@ BLOCK = ("import sys\n"
          "        if name == 'kite_sim' or name.startswith('kite_sim.'):\n"
          "            raise ModuleNotFoundError(f'No module named {name!r} (blocked by the test)')\n"
          "sys.meta_path.insert(0, _NoSim())\n")
-OWN_TESTS = ['test_safety.py', 'test_conversions.py', 'test_driver_params.py', 'test_phidget_backend.py']
+OWN_TESTS = ['test_safety.py', 'test_conversions.py', 'test_driver_params.py', 'test_phidget_backend.py',
+             'test_limit_guard.py', 'test_field_units.py', 'test_field_core.py', 'test_hardware_failsafe.py']
 
 
 def test_no_source_file_or_manifest_names_kite_sim():

@@ -18,7 +18,9 @@ from kite_winch_driver.core import DriverCore  # noqa: E402
 
 def settings(**over):
     s = {p.name: p.default for p in PARAMS}
-    s.update(attach_timeout_ms=200, **over)
+    # a slow test loop must not run into the board's failsafe (test_hardware_failsafe.py tests it)
+    s.update(attach_timeout_ms=200, hardware_failsafe_s=5.0)
+    s.update(over)
     return s
 
 
@@ -125,7 +127,8 @@ def test_sensor_events_reach_the_sink_raw_and_accumulated():
     enc = fake.world.channel(fake.Encoder, 54757, 0)
     enc.fire(10, 8.0)
     enc.fire(-3, 8.5)
-    assert sink.encoder == [(10, 10, 8.0, 0.008), (7, -3, 8.5, pytest.approx(0.0165))]
+    # the position on opening (0), then the accumulated changes
+    assert sink.encoder == [(0, 0, 0.0, 0.0), (10, 10, 8.0, 0.008), (7, -3, 8.5, pytest.approx(0.0165))]
     main = fake.world.channel(fake.VoltageRatioInput, 84416, 0)
     main.fire(0.6)
     assert sink.analog == []                     # storage and battery have not reported yet

@@ -8,7 +8,7 @@ import pytest
 from synth import simulate
 
 from kite_control.estimation import make_estimator
-from kite_control.estimation.energy import EnergyMeter, elec_power_generated_w, mech_power_w
+from kite_control.estimation.energy import BoundedEnergy, EnergyMeter, elec_power_generated_w, mech_power_w
 from kite_control.estimation.metrics import delay_s, estimation_errors
 
 
@@ -47,16 +47,38 @@ def test_power_sign_convention():
     assert elec_power_generated_w(-24.0, -10.0) == -240.0  # launch: driving in, costs energy
 
 
-def test_estimator_energies_match_the_powers_it_reports():
+@pytest.mark.parametrize('kind', ['kalman', 'lag'])
+def test_estimator_energies_match_the_powers_it_reports_while_valid(kind):
     r = simulate(3.0, lambda t: 12.0, lambda t: 100.0, omega0=400.0)
-    est = make_estimator('kalman')
+    est = make_estimator(kind)
     outs = [est.update(s) for s in r.samples]
-    t = np.array([o.t_s for o in outs])
-    p = np.array([o.mech_power_w for o in outs])
-    q = np.array([o.elec_power_generated_w for o in outs])
+    assert not outs[0].valid and outs[-1].valid
+    first = next(i for i, o in enumerate(outs) if o.valid)
+    assert all(o.valid for o in outs[first:]) and outs[first - 1].mech_energy_j == 0.0   # nothing before valid
+    t = np.array([o.t_s for o in outs[first:]])
+    p = np.array([o.mech_power_w for o in outs[first:]])
+    q = np.array([o.elec_power_generated_w for o in outs[first:]])
     assert outs[-1].mech_energy_j == pytest.approx(np.trapezoid(p, t), rel=1e-9)
     assert outs[-1].elec_energy_generated_j == pytest.approx(np.trapezoid(q, t), rel=1e-9)
     assert outs[-1].mech_energy_j > 0
+
+
+def test_energy_meter_skips_intervals_with_a_sample_that_does_not_count():
+    m = EnergyMeter()
+    m.update(0.0, 100.0, 10.0)
+    assert m.update(1.0, 100.0, 10.0) == (100.0, 10.0)
+    assert m.update(2.0, 1e6, 1e6, count=False) == (100.0, 10.0)     # a fault: neither interval at it counts
+    assert m.update(3.0, 100.0, 10.0) == (100.0, 10.0)
+    assert m.update(4.0, 100.0, 10.0) == (200.0, 20.0)
+
+
+def test_a_power_beyond_the_bound_is_a_fault_of_the_estimate_not_energy():
+    b = BoundedEnergy(mech_power_bound_w=3000.0)
+    assert b.update(0.0, 100.0, 50.0, True) == (True, 0.0, 0.0)
+    assert b.update(1.0, 1e6, 50.0, True) == (False, 0.0, 0.0)      # ~1 MW: not valid, not counted
+    assert b.update(2.0, 100.0, 50.0, True) == (True, 0.0, 0.0)
+    assert b.update(3.0, -3000.0, 50.0, True)[0] and b.power_faults == 1
+    assert b.update(4.0, float('nan'), 0.0, True)[0] is False and b.power_faults == 2
 
 
 @pytest.mark.parametrize('shift_s', [0.0, 0.0073, -0.021, 0.1234])

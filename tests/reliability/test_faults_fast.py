@@ -6,7 +6,7 @@ import time
 import pytest
 from rel_bag import diag_mentions, read_bag
 from rel_graph import Graph
-from rel_results import record
+from rel_results import record, within
 
 pytestmark = pytest.mark.integration
 
@@ -51,7 +51,8 @@ def test_controller_sigkill_during_reel_out_goes_neutral(graph):
     counts, diags = finish_and_read_bag(g)
     assert diag_mentions(diags, 'winch_driver', 'stale'), diags[-5:]
     record('controller SIGKILL in reel-out', reaction='driver watchdog COMMAND_STALE, both pulses 1500 us',
-           reaction_ms=round((t_neutral - t_kill) * 1e3, 1), min_altitude_m=round(min_alt, 1),
+           reaction_ms=round(within('controller SIGKILL -> neutral', (t_neutral - t_kill) * 1e3), 1),
+           min_altitude_m=round(min_alt, 1),
            bag_messages=sum(counts.values()), bag_diagnostics=counts['/diagnostics'])
 
 
@@ -75,7 +76,8 @@ def test_link_loss_holds_retrieve_law(graph, phase):
     counts, diags = finish_and_read_bag(g)
     assert diag_mentions(diags, 'controller', 'link'), diags[-5:]
     record(f'autopilot link lost in {phase.replace("_", "-")}', reaction='controller FAULT, LIMIT_LINK_LOST, '
-           'retrieve law held', reaction_ms=round((t_fault - t0) * 1e3, 1), min_altitude_m=round(min_alt, 1),
+           'retrieve law held', reaction_ms=round(within('link lost -> FAULT', (t_fault - t0) * 1e3), 1),
+           min_altitude_m=round(min_alt, 1),
            tension_after_10s_n=round(tr.tension_n, 1), bag_messages=sum(counts.values()))
 
 
@@ -103,5 +105,5 @@ def test_battery_sag_below_undervoltage_trips_neutral(graph):
     assert diag_mentions(diags, 'winch_driver', 'UNDERVOLTAGE')
     record('battery sag 10 V (below the 18 V limit)', reaction='driver UNDERVOLTAGE after its 2 s hold, neutral; '
            'controller FAULT (driver fault); re-arm refused while low',
-           reaction_ms=round((t_neutral - t0) * 1e3, 1), min_altitude_m=round(min_alt, 1),
-           bag_messages=sum(counts.values()))
+           reaction_ms=round(within('battery sag -> neutral', (t_neutral - t0) * 1e3), 1),
+           min_altitude_m=round(min_alt, 1), bag_messages=sum(counts.values()))

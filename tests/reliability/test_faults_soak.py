@@ -10,7 +10,7 @@ import time
 import pytest
 from rel_bag import diag_mentions, read_bag
 from rel_graph import Graph
-from rel_results import record
+from rel_results import record, within
 from test_faults_fast import finish_and_read_bag, hold_and_check_flight
 
 pytestmark = [pytest.mark.integration, pytest.mark.soak]
@@ -57,8 +57,9 @@ def test_killed_node_makes_the_controller_fault(graph, victim, limit, text):
     counts, diags = finish_and_read_bag(g)
     assert diag_mentions(diags, 'controller', text)
     record(f'{victim} SIGKILL', reaction=f'controller FAULT ({st.last_transition_reason})',
-           reaction_ms=round((t_fault - t_kill) * 1e3, 1),
-           neutral_ms=round((t_neutral - t_kill) * 1e3, 1) if t_neutral else None,
+           reaction_ms=round(within(f'{victim} SIGKILL -> FAULT', (t_fault - t_kill) * 1e3), 1),
+           neutral_ms=round(within('estimator SIGKILL -> neutral', (t_neutral - t_kill) * 1e3), 1)
+           if t_neutral else None,
            min_altitude_m=round(min_alt, 1), bag_messages=sum(counts.values()))
 
 
@@ -75,7 +76,7 @@ def test_link_loss_during_reel_in(graph):
     counts, diags = finish_and_read_bag(g)
     assert diag_mentions(diags, 'controller', 'link')
     record('autopilot link lost in reel-in', reaction='controller FAULT, LIMIT_LINK_LOST, retrieve law held',
-           reaction_ms=round((t_fault - t0) * 1e3, 1), min_altitude_m=round(min_alt, 1),
+           reaction_ms=round(within('link lost -> FAULT', (t_fault - t0) * 1e3), 1), min_altitude_m=round(min_alt, 1),
            bag_messages=sum(counts.values()))
 
 
@@ -235,6 +236,7 @@ def test_simulator_restarted(graph):
     assert diag_mentions(diags, 'winch_driver', 'analog')
     record('simulator SIGKILL and restart', reaction='driver DEVICE_DETACHED (no analog reading 0.5 s), pulses '
            '1500 us, controller FAULT; after restart: rearm, STOP, AUTO',
-           detached_ms=round((t_det - t_kill) * 1e3, 1), fault_ms=round((t_fault - t_kill) * 1e3, 1),
+           detached_ms=round(within('simulator SIGKILL -> DEVICE_DETACHED', (t_det - t_kill) * 1e3), 1),
+           fault_ms=round((t_fault - t_kill) * 1e3, 1),
            restart_to_cycling_s=round(t_back - t_restart, 1), bag_messages=sum(counts.values()),
            last_truth_neutral=neutral_at is not None)

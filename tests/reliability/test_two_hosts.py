@@ -12,7 +12,7 @@ import time
 import uuid
 
 import pytest
-from rel_results import record
+from rel_results import record, within
 
 from helpers.procs import Proc, executable
 
@@ -139,8 +139,8 @@ def test_two_hosts_cycle_cut_alarm_and_rearm(hosts):
         crashed = winch.first(lambda e: e['topic'] == 'truth' and e['events'] & 4, t_auto)
         record('two hosts: link cut mid-cycle', reaction='winch: driver watchdog neutral; laptop: controller FAULT '
                f'({alarm["reason"]}); operator STOP+AUTO after restore',
-               cut_to_neutral_ms=round((neutral['mono'] - t_cut) * 1e3, 1),
-               cut_to_laptop_fault_ms=round((alarm['mono'] - t_cut) * 1e3, 1),
+               cut_to_neutral_ms=round(within('link cut -> neutral', (neutral['mono'] - t_cut) * 1e3), 1),
+               cut_to_laptop_fault_ms=round(within('link cut -> laptop FAULT', (alarm['mono'] - t_cut) * 1e3), 1),
                restore_to_rearmed_s=round(t_rearm - t_up, 1),
                rearm_to_driving_ms=round((again['mono'] - t_rearm) * 1e3, 1), glider_crashed=bool(crashed))
         assert not crashed, logs()

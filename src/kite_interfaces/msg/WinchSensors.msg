@@ -16,7 +16,8 @@ uint32 FAULT_NOT_ARMED = 256          # outputs held neutral until the controlle
 
 std_msgs/Header header                # stamp: time the encoder event was received
 
-int64 encoder_count                   # raw encoder position, counts (4096 counts per motor rev)
+int64 encoder_count                   # encoder position from the cable-length reference, counts (4096 per motor
+                                      # rev; 0 at zero cable length; polarity.encoder_reversed applied)
 float64 encoder_event_time_s          # device time of the encoder event, s (monotonic, irregular)
 uint32 encoder_events                 # number of encoder events seen since configure
 float64 motor_angle_rad               # main motor shaft angle from the encoder, rad, + pay-out
@@ -35,3 +36,5 @@ float64 main_pulse_us                 # pulse width last written to the main dri
 float64 storage_pulse_us              # pulse width last written to the storage drive channel, us
 
 uint32 fault_flags                    # OR of FAULT_* bits active now
+bool cable_length_unverified          # the length reference was restored after a driver restart and not yet
+                                      # confirmed by the operator (set_cable_length confirm)

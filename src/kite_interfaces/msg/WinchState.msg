@@ -21,3 +21,5 @@ float64 mech_energy_j                 # cumulative mechanical energy delivered b
 float64 elec_energy_generated_j       # cumulative electrical energy into the battery since start, J
 
 bool valid                            # false until the estimator has converged (first events)
+bool cable_length_unverified          # copied from WinchSensors: the cable length was restored after a driver
+                                      # restart and is not yet confirmed by the operator

@@ -106,7 +106,13 @@ SCHEMA: Dict[str, Dict[str, tuple]] = {
                'drag_coefficient': (1.0, _num(0.0, 3.0))},
     'sensors': {'current_noise_a': (0.25, _num(0.0, 10.0)), 'voltage_noise_v': (0.05, _num(0.0, 5.0)),
                 'ratio_step': (0.001, _num(0.0, 0.1)), 'volts_step': (0.005, _num(0.0, 0.5)),
-                'seed': (7, _num(0, 2 ** 32 - 1, integer=True))},
+                'seed': (7, _num(0, 2 ** 32 - 1, integer=True)),
+                # the prototype is not the datasheet: what kite calibrate and kite preflight find
+                'main_current_offset_a': (0.0, _num(-10.0, 10.0)), 'main_current_gain': (1.0, _num(0.5, 1.5)),
+                'storage_current_offset_a': (0.0, _num(-10.0, 10.0)), 'storage_current_gain': (1.0, _num(0.5, 1.5)),
+                'battery_offset_v': (0.0, _num(-5.0, 5.0)), 'battery_gain': (1.0, _num(0.5, 1.5)),
+                'main_current_reversed': (False, _bool), 'storage_current_reversed': (False, _bool),
+                'encoder_reversed': (False, _bool)},
     'site': {'lat_deg': (-27.56, _num(-90.0, 90.0)), 'lon_deg': (151.95, _num(-180.0, 180.0)),
              'alt_m': (690.0, _num(-500.0, 9000.0))},
 }
@@ -210,9 +216,17 @@ class Scenario:
 
     def analog_params(self) -> AnalogParams:
         s = self.raw['sensors']
+        errors = {k: float(s[k]) for k in ('main_current_offset_a', 'main_current_gain', 'storage_current_offset_a',
+                                           'storage_current_gain', 'battery_offset_v', 'battery_gain')}
         return AnalogParams(current_noise_a=float(s['current_noise_a']), voltage_noise_v=float(s['voltage_noise_v']),
                             ratio_step=float(s['ratio_step']), volts_step=float(s['volts_step']),
-                            seed=int(s['seed']))
+                            seed=int(s['seed']), main_current_reversed=bool(s['main_current_reversed']),
+                            storage_current_reversed=bool(s['storage_current_reversed']), **errors)
+
+    @property
+    def encoder_reversed(self) -> bool:
+        """sensors.encoder_reversed: the encoder counts down while the cable pays out."""
+        return bool(self.raw['sensors']['encoder_reversed'])
 
 
 def _section(root: Dict[str, Any], section: str) -> Dict[str, Any]:

@@ -6,6 +6,10 @@ and only when the position changed, with the counts and the ms since the previou
 Analog: InterfaceKit 8/8/8 inputs; the 1122 and 1135 formulas' inverses (kite_model.phidgets).
 Gaussian noise (the thesis found the measurements noisy, 8.8) and quantisation to the ADC step
 (10-bit-like: 0.001 of ratio, 5 mV; assumed), clamped to the sensor's 0..1 ratio / 0..5 V range.
+
+A real prototype is not the datasheet: each sensor may read gain * true + offset (a zero offset and a gain
+error, what `kite calibrate` measures), a current sensor may be mounted the other way and the encoder may
+count down while the cable pays out (what `kite preflight` finds). Scenario keys sensors.*; all off by default.
 """
 from __future__ import annotations
 
@@ -40,19 +44,27 @@ class AnalogReading(NamedTuple):
 class Encoder:
     """Samples the motor angle on the 8 ms grid and emits an event when the count changed."""
 
-    def __init__(self, counts_per_rev: int = COUNTS_PER_REV, interval_s: float = ENCODER_INTERVAL_S):
+    def __init__(self, counts_per_rev: int = COUNTS_PER_REV, interval_s: float = ENCODER_INTERVAL_S,
+                 reversed_: bool = False):
         self.cpr, self.interval_s = counts_per_rev, interval_s
         self.reported = 0            # position as last reported
         self.last_event_s = 0.0
         self.dropout = False
+        self.sign = -1 if reversed_ else 1   # -1: wired so that it counts down while the cable pays out
         self.pending: List[EncoderEvent] = []
 
+    def set_reversed(self, reversed_: bool) -> None:
+        """Count the other way from now (the position reported so far is mirrored with it, no jump)."""
+        sign = -1 if reversed_ else 1
+        if sign != self.sign:
+            self.reported, self.sign = -self.reported, sign
+
     def reset_to(self, angle_rad: float, t_s: float) -> None:
-        self.reported = counts_from_motor_angle(angle_rad, self.cpr)
+        self.reported = self.sign * counts_from_motor_angle(angle_rad, self.cpr)
         self.last_event_s = t_s
 
     def sample(self, t_s: float, angle_rad: float) -> Optional[EncoderEvent]:
-        pos = counts_from_motor_angle(angle_rad, self.cpr)
+        pos = self.sign * counts_from_motor_angle(angle_rad, self.cpr)
         if self.dropout or pos == self.reported:
             return None
         ev = EncoderEvent(pos, pos - self.reported, (t_s - self.last_event_s) * 1000.0, t_s)
@@ -83,6 +95,23 @@ class AnalogParams:
     ratio_step: float = 0.001
     volts_step: float = 0.005
     seed: int = 7
+    # each sensor reads gain * (sign * true) + offset (the sign: a current sensor mounted the other way)
+    main_current_offset_a: float = 0.0
+    main_current_gain: float = 1.0
+    main_current_reversed: bool = False
+    storage_current_offset_a: float = 0.0
+    storage_current_gain: float = 1.0
+    storage_current_reversed: bool = False
+    battery_offset_v: float = 0.0
+    battery_gain: float = 1.0
+
+    def sensed(self, main_a: float, storage_a: float, battery_v: float):
+        """What the three sensors measure of the true values, before noise and quantisation."""
+        sm = -1.0 if self.main_current_reversed else 1.0
+        ss = -1.0 if self.storage_current_reversed else 1.0
+        return (self.main_current_gain * sm * main_a + self.main_current_offset_a,
+                self.storage_current_gain * ss * storage_a + self.storage_current_offset_a,
+                self.battery_gain * battery_v + self.battery_offset_v)
 
 
 def quantise(x: float, step: float, lo: float, hi: float) -> float:
@@ -102,6 +131,7 @@ class AnalogSensors:
         p = self.p
         n = self._rng.standard_normal(3) if (p.current_noise_a > 0 or p.voltage_noise_v > 0) else (0, 0, 0)
         ratio, volts = ratio_from_1122_current, sensor_v_from_1135_voltage
+        main_a, storage_a, battery_v = p.sensed(main_a, storage_a, battery_v)
         rm = quantise(ratio(main_a + p.current_noise_a * float(n[0])), p.ratio_step, 0.0, 1.0)
         rs = quantise(ratio(storage_a + p.current_noise_a * float(n[1])), p.ratio_step, 0.0, 1.0)
         vb = quantise(volts(battery_v + p.voltage_noise_v * float(n[2])), p.volts_step, 0.0, 5.0)

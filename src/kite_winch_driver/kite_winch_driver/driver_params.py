@@ -9,6 +9,7 @@ from typing import Any, List, Mapping, Tuple
 
 from kite_common.params import ParamSpec, dataclass_from_values, specs_from_dataclass
 from kite_common.realtime import realtime_spec
+from kite_winch_driver.cable_reference import CableSettings
 from kite_winch_driver.safety_settings import SafetySettings
 
 NODE_PARAMS: Tuple[ParamSpec, ...] = (
@@ -23,7 +24,8 @@ PUBLISH_PARAMS: Tuple[ParamSpec, ...] = (
     ParamSpec('battery_publish_period_s', 0.1, '/winch/battery period', 0.01, 10.0),
 )
 # the SafetySettings field `winch` gives the shared block, as specs_from_dataclass(WinchSettings, 'winch.')
-DRIVER_PARAMS: Tuple[ParamSpec, ...] = (*NODE_PARAMS, *specs_from_dataclass(SafetySettings), *PUBLISH_PARAMS)
+DRIVER_PARAMS: Tuple[ParamSpec, ...] = (*NODE_PARAMS, *specs_from_dataclass(SafetySettings), *PUBLISH_PARAMS,
+                                        *specs_from_dataclass(CableSettings, 'cable.'))
 
 
 def safety_settings(v: Mapping[str, Any]) -> Tuple[SafetySettings, List[str]]:
@@ -35,3 +37,7 @@ def safety_settings(v: Mapping[str, Any]) -> Tuple[SafetySettings, List[str]]:
         values['storage_overdrive_min_us'], values['storage_overdrive_max_us'] = od_lo, od_hi
         notes.append(f'storage overdrive limits widened to [{od_lo:g}, {od_hi:g}] us to contain the normal limits')
     return dataclass_from_values(SafetySettings, values), notes
+
+
+def cable_settings(v: Mapping[str, Any]) -> CableSettings:
+    return dataclass_from_values(CableSettings, v, 'cable.')

@@ -29,7 +29,7 @@ from kite_model.contract import FAULT_NOT_ARMED as NOT_ARMED
 from kite_model.contract import FAULT_SENSOR_RANGE as SENSOR_RANGE
 from kite_model.contract import FAULT_STORAGE_OVERSPEED as STORAGE_OVERSPEED
 from kite_model.contract import FAULT_UNDERVOLTAGE as UNDERVOLTAGE
-from kite_model.phidgets import current_from_1122_ratio, voltage_from_1135
+from kite_winch_driver import calibration as cal
 from kite_winch_driver.command_gate import CommandGate
 from kite_winch_driver.conversions import OverdriveWindow
 from kite_winch_driver.pulse_frame import PulseFrame
@@ -149,22 +149,34 @@ class Safety:
         self.devices.on_device('analog', True)
         ok_main, ok_storage, ok_battery = self.sensors.check(s, main_ratio, storage_ratio, battery_sensor_v)
         if ok_main:
-            r.main_current_a = current_from_1122_ratio(main_ratio)
+            r.main_current_a = cal.main_current_a(s, main_ratio)
             self.main.check(s, t, dt)
             self.stuck.check(t, 'main', main_ratio, r.main_current_a,
                              {'voltage': out.main_applied_v, 'speed': r.motor_speed_at(t)})
             self.encoder.check(s, t, self.active)
         if ok_storage:
-            r.storage_current_a = current_from_1122_ratio(storage_ratio)
+            r.storage_current_a = cal.storage_current_a(s, storage_ratio)
             self.storage.check(s, t, dt, out.storage_applied_v, self.window.open)
             self.stuck.check(t, 'storage', storage_ratio, r.storage_current_a, {'voltage': out.storage_applied_v})
         if ok_battery:
-            r.battery_v = voltage_from_1135(battery_sensor_v)
+            r.battery_v = cal.battery_voltage_v(s, battery_sensor_v)
             self.battery.check(s, t)
 
     def on_device(self, t: float, device: str, attached: bool, cause: str = '') -> None:
         """A device attached or went away (Phidget detach handler, or the sim seam fell silent)."""
         self.devices.on_device(device, attached, cause)
+
+    def frames_stopped(self, t: float, gap_s: float) -> None:
+        """The frame watchdog thread: no servo frame written for gap_s. Neutral, not armed until the controller
+        re-arms (as the command watchdog: a stalled executor on a loaded machine resumes by itself)."""
+        self.gate.armed = False
+        self.latches.trip(COMMAND_STALE, f'servo frames stopped: none written for {gap_s:.3f} s (frame_watchdog_s '
+                                         f'{self.settings.frame_watchdog_s:g}; executor stalled or a device call hung):'
+                                         ' neutral written by the frame watchdog thread')
+
+    def refuse_arming(self, why: str) -> None:
+        """The controller asked to arm but something outside the safety forbids it (a failed polarity check)."""
+        self.latches.causes[NOT_ARMED] = why
 
     def estop(self, t: float, origin: str) -> str:
         self.latches.trip(ESTOP, f'e-stop by {origin or "unknown"}')

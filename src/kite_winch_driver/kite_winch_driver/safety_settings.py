@@ -1,7 +1,8 @@
 """The safety's limits: each field is a driver parameter of the same name (kite_common.params.setting).
 
 The driver node declares them with specs_from_dataclass and builds them with dataclass_from_values; the
-`winch` field is the shared `winch.*` block (kite_model.winch_settings), as the controller declares it.
+`winch` field is the shared `winch.*` block (kite_model.winch_settings), as the controller declares it; the
+`calibration`, `polarity` and `jog` groups are the field day's (`calibration.main_current_zero_a`, ...).
 docs/driver.md has the same table. Plain Python.
 """
 from __future__ import annotations
@@ -15,6 +16,50 @@ from kite_model.winch_settings import WinchSettings
 from kite_winch_driver.conversions import MAIN_LIMITS, STORAGE_LIMITS, ChannelLimits
 
 _STORAGE = THESIS_WINCH.storage
+
+
+@dataclass(frozen=True)
+class CalibrationSettings:
+    """Each analog input's zero and gain (kite calibrate): value = gain * (datasheet reading - zero)."""
+    main_current_zero_a: float = setting(
+        0.0, 'main 1122: its datasheet reading at zero current (kite calibrate, drive neutral)', -10.0, 10.0)
+    main_current_gain: float = setting(
+        1.0, 'main 1122: clamp-meter current / (datasheet reading - zero) (kite calibrate)', 0.8, 1.25)
+    storage_current_zero_a: float = setting(
+        0.0, 'storage 1122: its datasheet reading at zero current (kite calibrate)', -10.0, 10.0)
+    storage_current_gain: float = setting(
+        1.0, 'storage 1122: clamp-meter current / (datasheet reading - zero) (kite calibrate)', 0.8, 1.25)
+    battery_voltage_zero_v: float = setting(
+        0.0, '1135: its datasheet reading at 0 V (a second meter point; kite calibrate keeps 0)', -2.0, 2.0)
+    battery_voltage_gain: float = setting(
+        1.0, '1135: meter volts / (datasheet reading - zero) (kite calibrate)', 0.8, 1.25)
+
+
+@dataclass(frozen=True)
+class PolaritySettings:
+    """How the prototype is wired, against the sign convention (+ pay-out); kite preflight checks them."""
+    encoder_reversed: bool = setting(False, 'the encoder counts down while the cable pays out: counts negated')
+    main_current_reversed: bool = setting(False, 'the main 1122 is mounted the other way: its current negated')
+    storage_current_reversed: bool = setting(False, 'the storage 1122 is mounted the other way: its current negated')
+    main_servo_reversed: bool = setting(
+        False, 'the main drive turns the reel-in way for a pay-out pulse: pulses mirrored about 1500 us')
+    storage_servo_reversed: bool = setting(
+        False, 'the storage drive turns the other way: pulses mirrored about 1500 us')
+
+
+@dataclass(frozen=True)
+class JogSettings:
+    """The driver's own short drives (kite preflight's polarity jog, kite calibrate's holds)."""
+    max_voltage_v: float = setting(3.0, 'largest |voltage| of a jog or calibration hold', 0.5, 6.0)
+    # a gain from a 1.4 A hold: the mean of 10 s of 0.25 A-rms readings is within 0.5 % (1 sigma)
+    max_duration_s: float = setting(10.0, 'longest jog or calibration hold', 0.1, 30.0)
+    # 5 rad/s of the motor is 3 cm/s of cable (k = 163 rad/m)
+    still_speed_radps: float = setting(
+        5.0, 'main motor slower than this counts as still (a jog and a length set need it)', 0.5, 100.0)
+    polarity_min_counts: int = setting(
+        40, 'a polarity check needs the encoder to move at least this many counts', 1, 100000)
+    polarity_min_current_a: float = setting(
+        0.3, 'a polarity check needs the mean current to move at least this far from its neutral value', 0.05, 10.0)
 
 
 @dataclass(frozen=True)
@@ -81,6 +126,17 @@ class SafetySettings:
     # the launch of Figure 10.3 needs 1 s
     storage_overdrive_max_s: float = setting(1.5, 'longest storage overdrive window', 0.0, 5.0)
     storage_overdrive_cooldown_s: float = setting(5.0, 'time before another overdrive window', 0.0, 600.0)
+    # frames stop when the executor stalls or a Phidget call hangs: a thread of its own writes neutral
+    frame_watchdog_s: float = setting(
+        0.1, 'no servo frame written for this long: neutral from the frame watchdog thread', 0.04, 0.5)
+    # the 1061 disengages (no pulses) when its failsafe timer runs out; the Sabertooth's R/C timeout then stops
+    hardware_failsafe_s: float = setting(
+        0.15, 'RCServo failsafe time (phidget backend; reset every frame; raised to the device minimum)', 0.05, 5.0)
+    require_hardware_failsafe: bool = setting(
+        False, 'phidget backend: refuse to activate if the servo board refuses RCServo.enableFailsafe')
+    calibration: CalibrationSettings = field(default_factory=CalibrationSettings)
+    polarity: PolaritySettings = field(default_factory=PolaritySettings)
+    jog: JogSettings = field(default_factory=JogSettings)
     winch: WinchSettings = field(default_factory=WinchSettings)
 
     def __post_init__(self):

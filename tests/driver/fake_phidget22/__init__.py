@@ -6,9 +6,23 @@ handlers registered before open; openWaitForAttachment raises PhidgetException c
 code 52 (EPHIDGET_NOTATTACHED); out-of-range arguments raise code 21 (EPHIDGET_INVALIDARG); the attach
 handler runs before openWaitForAttachment returns; a detach calls the detach handler and later calls
 raise 52. `world` is the test's hand on the devices: plug, unplug, fire events.
+
+RCServo's failsafe as the library documents it (Phidget22/Devices/RCServo.py, the Failsafe Guide):
+enableFailsafe(ms) starts a recurring timer that resetFailsafe() and the listed setters (setEngaged,
+setMin/MaxPosition, setMin/MaxPulseWidth, setSpeedRampingState, setAcceleration, setVelocityLimit,
+setVoltage -- not setTargetPosition) reload; when it runs out the channel disengages (no pulses), fires the
+error event EEPHIDGET_FAILSAFE (4108) and refuses every further command with EPHIDGET_FAILSAFE (59) until it
+is closed and reopened. `world.failsafe_unsupported` makes enableFailsafe raise EPHIDGET_UNSUPPORTED (20), as
+a board or firmware without the feature does; `RCServo.hang_next_target(event)` makes the next
+setTargetPosition block until the event is set (a call that hangs). The timer runs on a thread of the
+"devices" (world.clock, time.monotonic); with FAKE_PHIDGET22_DEVICE set (bench.py) every servo command is
+mirrored to a device process, whose failsafe outlives the process that commands it (a SIGKILL test).
 """
 from __future__ import annotations
 
+import os
+import threading
+import time
 from typing import Dict, List, Optional
 
 
@@ -19,14 +33,21 @@ class ErrorCode:
     EPHIDGET_INVALIDARG = 21
     EPHIDGET_UNKNOWNVAL = 51
     EPHIDGET_NOTATTACHED = 52
+    EPHIDGET_NOTCONFIGURED = 57
+    EPHIDGET_FAILSAFE = 59
 
     _NAMES = {3: ('EPHIDGET_TIMEOUT', 'Timed Out'), 20: ('EPHIDGET_UNSUPPORTED', 'Operation Not Supported'),
               21: ('EPHIDGET_INVALIDARG', 'Invalid Argument'), 51: ('EPHIDGET_UNKNOWNVAL', 'Unknown or Invalid Value'),
-              52: ('EPHIDGET_NOTATTACHED', 'Device not Attached')}
+              52: ('EPHIDGET_NOTATTACHED', 'Device not Attached'),
+              57: ('EPHIDGET_NOTCONFIGURED', 'Not Configured'), 59: ('EPHIDGET_FAILSAFE', 'Failsafe Triggered')}
 
     @classmethod
     def getName(cls, val):
         return cls._NAMES.get(val, ('<invalid ErrorCode>', ''))[0]
+
+
+class ErrorEventCode:
+    EEPHIDGET_FAILSAFE = 4108
 
 
 class PhidgetException(Exception):
@@ -50,6 +71,14 @@ class VoltageSensorType:
     SENSOR_TYPE_1135 = 11350
 
 
+# what getDeviceName / getDeviceSKU / getDeviceVersion answer per channel class (the prototype's boards;
+# the versions are made up)
+DEVICE_INFO = {'Encoder': ('PhidgetEncoder HighSpeed 4-input', '1047', 300),
+               'VoltageRatioInput': ('PhidgetInterfaceKit 8/8/8', '1018', 900),
+               'VoltageInput': ('PhidgetInterfaceKit 8/8/8', '1018', 900),
+               'RCServo': ('PhidgetAdvancedServo 8-Motor', '1061', 300)}
+
+
 class World:
     """The USB bus: which devices are plugged in, and the channels the code has opened."""
 
@@ -57,11 +86,36 @@ class World:
         self.devices: Dict[int, List[str]] = {}   # serial -> channel class names present
         self.opened: List['Phidget'] = []
         self.open_calls = 0
+        self.clock = time.monotonic
+        self.failsafe_unsupported = False
+        self.min_failsafe_ms, self.max_failsafe_ms = 100, 30000   # assumed for the 1061: read yours at configure
+        self.remote = None                        # bench.Remote when FAKE_PHIDGET22_DEVICE is set
+        self._timer: Optional[threading.Thread] = None
+        self._lock = threading.Lock()
+        self.ticks = 0                            # the timer thread's looks at the channels (tests wait on it)
 
     def reset(self):
         self.devices.clear()
         self.opened.clear()
         self.open_calls = 0
+        self.failsafe_unsupported = False
+        self.min_failsafe_ms, self.max_failsafe_ms = 100, 30000
+
+    def start_failsafe_clock(self) -> None:
+        """The devices' own timer (1 ms ticks): each enabled RCServo failsafe runs out without its resets."""
+        with self._lock:
+            if self._timer is None:
+                self._timer = threading.Thread(target=self._tick, name='fake-phidget-failsafe', daemon=True)
+                self._timer.start()
+
+    def _tick(self) -> None:
+        while True:
+            time.sleep(0.001)
+            now = self.clock()
+            for ch in list(self.opened):
+                if isinstance(ch, RCServo):
+                    ch._check_failsafe(now)
+            self.ticks += 1
 
     def plug(self, serial: int, *classes: str) -> None:
         self.devices[serial] = list(classes)
@@ -162,6 +216,22 @@ class Phidget:
         if self._attached:
             self._detach()
         self._isOpen = False
+        self._on_close()
+
+    def _on_close(self):
+        pass
+
+    def getDeviceName(self):
+        self._need_attached()
+        return DEVICE_INFO[self._CLASS][0]
+
+    def getDeviceSKU(self):
+        self._need_attached()
+        return DEVICE_INFO[self._CLASS][1]
+
+    def getDeviceVersion(self):
+        self._need_attached()
+        return DEVICE_INFO[self._CLASS][2]
 
     def _attach(self):
         if self._serial < 0:
@@ -291,73 +361,8 @@ class VoltageInput(_Analog):
             self._SensorChange(self, (volts - 2.5) / 0.0681, None)
 
 
-class RCServo(Phidget):
-    _CLASS = 'RCServo'
-    _PULSE_MIN, _PULSE_MAX = 0.083, 2730.666      # AdvancedServo 1061 pulse width range, us
+from fake_phidget22.rcservo import RCServo  # noqa: E402,F401  (after Phidget and world: it uses them)
 
-    def __init__(self):
-        super().__init__()
-        self._minPulse, self._maxPulse = 544.0, 2400.0
-        self._minPos, self._maxPos = 0.0, 180.0
-        self._target = None
-        self._engaged = False
-        self._ramping = True
-        self.history: List[tuple] = []          # (target position, engaged) as written, for the tests
-
-    def _on_detach(self):
-        self._engaged = False
-
-    def setMinPulseWidth(self, value):
-        self._need_attached()
-        self._need_range(value, self._PULSE_MIN, self._maxPulse)
-        self._minPulse = value
-
-    def setMaxPulseWidth(self, value):
-        self._need_attached()
-        self._need_range(value, self._minPulse, self._PULSE_MAX)
-        self._maxPulse = value
-
-    def setMinPosition(self, value):
-        self._need_attached()
-        self._need_range(value, -1e300, self._maxPos)
-        self._minPos = value
-
-    def setMaxPosition(self, value):
-        self._need_attached()
-        self._need_range(value, self._minPos, 1e300)
-        self._maxPos = value
-
-    def setSpeedRampingState(self, state):
-        self._need_attached()
-        self._ramping = bool(state)
-
-    def getSpeedRampingState(self):
-        self._need_attached()
-        return self._ramping
-
-    def setTargetPosition(self, position):
-        self._need_attached()
-        self._need_range(position, self._minPos, self._maxPos)
-        self._target = position
-        self.history.append((position, self._engaged))
-
-    def getTargetPosition(self):
-        self._need_attached()
-        if self._target is None:
-            raise PhidgetException(ErrorCode.EPHIDGET_UNKNOWNVAL)
-        return self._target
-
-    def setEngaged(self, engaged):
-        self._need_attached()
-        self._engaged = bool(engaged)
-
-    def getEngaged(self):
-        self._need_attached()
-        return self._engaged
-
-    def pulse_us(self) -> Optional[float]:
-        """Test hook: the pulse width on the wire (None when not engaged)."""
-        if not (self._attached and self._engaged and self._target is not None):
-            return None
-        frac = (self._target - self._minPos) / (self._maxPos - self._minPos)
-        return self._minPulse + frac * (self._maxPulse - self._minPulse)
+if any(os.environ.get(k) for k in ('FAKE_PHIDGET22_BENCH', 'FAKE_PHIDGET22_DEVICE', 'FAKE_PHIDGET22_FAILSAFE')):
+    from fake_phidget22 import bench as _bench  # noqa: E402  (a driver process on the fake: devices, readings)
+    _bench.install(world)

@@ -19,6 +19,15 @@ nodes:
     parameters:
       backend: phidget
       autostart: false                      # kite up configures and activates it
+      require_hardware_failsafe: true       # a 1061 that refuses RCServo.enableFailsafe does not activate
+      cable.store_path: ~/.local/state/kite/cable_length.json   # the length survives a driver restart (unverified)
+      # the wiring as found by kite preflight's polarity jog (docs/field-day.md, step 6); the calibration.*
+      # values come from field.calibration.yaml beside this file (kite calibrate --profile field)
+      polarity.encoder_reversed: false
+      polarity.main_current_reversed: false
+      polarity.storage_current_reversed: false
+      polarity.main_servo_reversed: false
+      polarity.storage_servo_reversed: false
   - name: estimator
     package: kite_control
     executable: estimator
@@ -38,4 +47,6 @@ nodes:
     required: false
     parameters:
       port: 8080
+      require_preflight: true               # LAUNCH only after a passed kite preflight (at most 30 min old)
+      preflight_report: ~/.local/state/kite/preflight.json
 shutdown_order: [controller, winch_driver]

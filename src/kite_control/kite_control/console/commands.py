@@ -22,6 +22,7 @@ KNOWN = {
     'set_param': ('controller', False),
     'record': ('recorder', False),
     'release_cable': ('mavlink_bridge', False),
+    'set_cable_length': ('winch_driver', False),     # console/field.py: a length, or confirm a restored one
 }
 MAX_COMMAND_BYTES = 4096
 
@@ -31,6 +32,7 @@ class Command:
     cmd: str
     id: Any = None
     args: Dict[str, Any] = field(default_factory=dict)
+    nonce: Optional[str] = None    # the confirmation of a dangerous command (console/confirm.py)
 
     @property
     def target(self) -> str:
@@ -59,8 +61,11 @@ def parse_command(text) -> Tuple[Optional[Command], Optional[str]]:
     cmd = obj.get('cmd')
     if cmd not in KNOWN:
         return None, f'unknown command {cmd!r}; known: {", ".join(sorted(KNOWN))}'
-    args = {k: v for k, v in obj.items() if k not in ('cmd', 'id')}
-    c = Command(cmd=cmd, id=obj.get('id'), args=args)
+    args = {k: v for k, v in obj.items() if k not in ('cmd', 'id', 'nonce')}
+    nonce = obj.get('nonce')
+    if nonce is not None and not isinstance(nonce, str):
+        return None, 'nonce must be the string the console sent'
+    c = Command(cmd=cmd, id=obj.get('id'), args=args, nonce=nonce)
     if cmd == 'set_mode':
         mode = args.get('mode')
         if isinstance(mode, str) and mode.upper() in REQUESTABLE_MODES.values():
@@ -72,6 +77,11 @@ def parse_command(text) -> Tuple[Optional[Command], Optional[str]]:
         if not isinstance(args.get('name'), str) or 'value' not in args:
             return None, 'set_param needs "name" (string) and "value"'
         c.args = {'name': args['name'], 'value': args['value']}
+    elif cmd == 'set_cable_length':
+        from kite_control.console.field import cable_args
+        c.args, why = cable_args(args)
+        if why:
+            return None, why
     elif cmd == 'record':
         if not isinstance(args.get('on'), bool):
             return None, 'record needs "on": true or false'

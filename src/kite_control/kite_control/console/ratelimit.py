@@ -1,5 +1,8 @@
-"""Rates: the frame ticker towards the page and the command limiter from the page (plain Python)."""
+"""Rates: the frame ticker towards the page, the command limiter per client and the cap on open pages
+(plain Python)."""
 from __future__ import annotations
+
+from typing import Dict, Optional
 
 # Frames to the page: fast enough for plots at >= 10 Hz, slow enough for a laptop on battery.
 MIN_FRAME_HZ, MAX_FRAME_HZ = 10.0, 20.0
@@ -27,3 +30,59 @@ class TokenBucket:
             self._tokens -= 1.0
             return True
         return False
+
+    def full(self, now_s: float) -> bool:
+        """Refilled to the burst by now: the same as a fresh bucket."""
+        return self._t is None or self._tokens + (now_s - self._t) * self.rate >= self.burst
+
+
+class ClientBuckets:
+    """One TokenBucket per client address, shared by all its sockets: opening more pages buys no more commands."""
+
+    def __init__(self, rate_hz: float = 5.0, burst: int = 10, max_clients: int = 256):
+        self.rate_hz, self.burst, self.max_clients = float(rate_hz), burst, max_clients
+        self._buckets: Dict[str, TokenBucket] = {}
+
+    def allow(self, address: str, now_s: float) -> bool:
+        bucket = self._buckets.get(address)
+        if bucket is None:
+            if len(self._buckets) >= self.max_clients:
+                self._drop_refilled(now_s)
+            bucket = self._buckets[address] = TokenBucket(self.rate_hz, self.burst)
+        return bucket.allow(now_s)
+
+    def _drop_refilled(self, now_s: float) -> None:
+        """Forget addresses whose bucket has refilled (a full bucket is the same as a new one)."""
+        for address, b in list(self._buckets.items()):
+            if b.full(now_s):
+                del self._buckets[address]
+
+
+# Pages open at once: a field laptop and a few tablets; beyond that it is a client gone wrong or an attack.
+MAX_PAGES, MAX_PAGES_PER_CLIENT = 16, 4
+
+
+class ConnectionCap:
+    """Open WebSockets, counted in total and per client address."""
+
+    def __init__(self, total: int = MAX_PAGES, per_client: int = MAX_PAGES_PER_CLIENT):
+        self.total, self.per_client = total, per_client
+        self._open: Dict[str, int] = {}
+
+    def refusal(self, address: str) -> Optional[str]:
+        """Why one more connection from `address` is refused now, or None."""
+        if sum(self._open.values()) >= self.total:
+            return f'too many pages open: at most {self.total}'
+        if self._open.get(address, 0) >= self.per_client:
+            return f'too many pages open from {address}: at most {self.per_client}'
+        return None
+
+    def opened(self, address: str) -> None:
+        self._open[address] = self._open.get(address, 0) + 1
+
+    def closed(self, address: str) -> None:
+        n = self._open.get(address, 0) - 1
+        if n > 0:
+            self._open[address] = n
+        else:
+            self._open.pop(address, None)

@@ -5,6 +5,10 @@ It talks to the ROS side only through a backend object:
   backend.frame() -> dict            the live frame, sent to every page at the frame rate
   backend.submit(Command, origin) -> concurrent.futures.Future[Outcome]
   backend.refused(Command|None, origin, reason)   log + publish a command refused before it went out
+  backend.precheck(Command) -> str|None   why a command may not go out now (replay, checklist), or None
+  backend.controller_mode() -> int|None   the controller's mode now (confirm.prompt_for)
+The dangerous commands are confirmed here (console/confirm.py), commands are rate-limited per client
+address, open pages are capped and wrong tokens throttled (ratelimit.py, auth.py).
 """
 from __future__ import annotations
 
@@ -14,15 +18,17 @@ import math
 import threading
 import time
 from typing import Callable, Dict, Optional, Set
+from urllib.parse import parse_qsl, urlencode, urlsplit
 
 from websockets.asyncio.server import ServerConnection, broadcast, serve
 from websockets.datastructures import Headers
 from websockets.exceptions import ConnectionClosed
 from websockets.http11 import Request, Response
 
-from kite_control.console.auth import COOKIE, check_request, presented_token
+from kite_control.console.auth import COOKIE, FailedAttempts, check_request
 from kite_control.console.commands import Outcome, parse_command, result_frame
-from kite_control.console.ratelimit import TokenBucket, frame_period_s
+from kite_control.console.confirm import CONFIRM_TTL_S, NonceBook, gate
+from kite_control.console.ratelimit import ClientBuckets, ConnectionCap, frame_period_s
 from kite_control.console.static import load_static, lookup
 
 COMMAND_TIMEOUT_S = 5.0
@@ -46,6 +52,19 @@ def to_json(obj) -> str:
         return json.dumps(_clean(obj), separators=(',', ':'), allow_nan=False)
 
 
+def client_of(connection: ServerConnection) -> str:
+    """The client's address: what the rate limit, the page cap and the token throttle count by."""
+    addr = connection.remote_address
+    return str(addr[0]) if addr else '?'
+
+
+def without_token(path: str) -> str:
+    """The same URL without its token, where the page is sent once the token is a cookie."""
+    parts = urlsplit(path)
+    query = urlencode([(k, v) for k, v in parse_qsl(parts.query, keep_blank_values=True) if k != 'token'])
+    return parts.path + ('?' + query if query else '')
+
+
 def origin_of(connection: ServerConnection) -> str:
     addr = connection.remote_address
     return f'console {addr[0]}:{addr[1]}' if addr else 'console'
@@ -54,13 +73,17 @@ def origin_of(connection: ServerConnection) -> str:
 class ConsoleServer:
     def __init__(self, backend, host: str, port: int, token: str = '', rate_hz: float = 20.0,
                  static_root: Optional[str] = None, log: Callable[[str], None] = print,
-                 command_rate_hz: float = 5.0):
+                 command_rate_hz: float = 5.0, confirm_ttl_s: float = CONFIRM_TTL_S):
         self.backend = backend
         self.host, self.port, self.token = host, int(port), token
         self.period_s = frame_period_s(rate_hz)
         self.files = load_static(static_root) if static_root else load_static()
         self.log = log
         self.command_rate_hz = command_rate_hz
+        self.limits = ClientBuckets(command_rate_hz, burst=10)
+        self.cap = ConnectionCap()
+        self.fails = FailedAttempts()
+        self.confirms = NonceBook(confirm_ttl_s)
         self.clients: Set[ServerConnection] = set()
         # flow control: a page MAX_IN_FLIGHT frames behind its acks skips frames, not queues them (docs/console.md)
         self.acked: Dict[ServerConnection, int] = {}
@@ -68,6 +91,7 @@ class ConsoleServer:
         self.frames_sent = 0
         self.frames_skipped = 0
         self.refused_requests = 0
+        self.throttled_requests = 0
         self.error: Optional[str] = None
         self._loop: Optional[asyncio.AbstractEventLoop] = None
         self._stop: Optional[asyncio.Event] = None
@@ -113,9 +137,8 @@ class ConsoleServer:
     def _process_request(self, connection: ServerConnection, request: Request) -> Optional[Response]:
         path = request.path
         is_ws = path.split('?', 1)[0] == '/ws'
-        refusal = check_request(path, request.headers, self.token, self.host, websocket=is_ws)
+        refusal = self._refusal(client_of(connection), path, request.headers, is_ws)
         if refusal:
-            self.refused_requests += 1
             status, reason = refusal
             self.log(f'refused {path.split("?", 1)[0]} from {connection.remote_address}: {status} {reason}')
             resp = connection.respond(status, reason + '\n')
@@ -124,6 +147,12 @@ class ConsoleServer:
             return resp
         if is_ws:
             return None   # go on with the WebSocket handshake
+        if self.token and any(k == 'token' for k, _v in parse_qsl(urlsplit(path).query)):
+            # the token leaves the URL (history, Referer, screenshots) for an HttpOnly cookie
+            headers = Headers([('Location', without_token(path)), ('Cache-Control', 'no-store'),
+                               ('Content-Length', '0'), ('Referrer-Policy', 'no-referrer'),
+                               ('Set-Cookie', f'{COOKIE}={self.token}; HttpOnly; SameSite=Strict; Path=/')])
+            return Response(303, 'See Other', headers, b'')
         found = lookup(self.files, path)
         if found is None:
             return connection.respond(404, 'not found\n')
@@ -132,40 +161,77 @@ class ConsoleServer:
                            ('Cache-Control', 'no-cache'), ('X-Content-Type-Options', 'nosniff'),
                            ('Content-Security-Policy', "default-src 'self'; connect-src 'self' ws: wss:; "
                                                        "style-src 'self' 'unsafe-inline'; img-src 'self' data:"),
-                           ('X-Frame-Options', 'DENY')])
-        if self.token and presented_token(path, request.headers) == self.token and '?' in path:
-            headers['Set-Cookie'] = f'{COOKIE}={self.token}; HttpOnly; SameSite=Strict; Path=/'
+                           ('X-Frame-Options', 'DENY'), ('Referrer-Policy', 'no-referrer')])
         return Response(200, 'OK', headers, body)
+
+    def _refusal(self, client: str, path: str, headers, is_ws: bool):
+        """(status, reason) for a request that may not proceed, else None; counts wrong tokens per client."""
+        now = time.monotonic()
+        wait = self.fails.locked(client, now)
+        if wait is not None:
+            self.throttled_requests += 1
+            return 429, f'too many wrong tokens from {client}: wait {wait:.0f} s'
+        refusal = check_request(path, headers, self.token, self.host, websocket=is_ws)
+        if refusal and refusal[1] == 'wrong console token':
+            self.fails.failed(client, now)
+        elif self.token and refusal is None:
+            self.fails.succeeded(client)
+        if refusal is None and is_ws:
+            why = self.cap.refusal(client)
+            refusal = (503, why) if why else None
+        if refusal:
+            self.refused_requests += 1
+        return refusal
 
     # --- WebSocket -------------------------------------------------------------------------
     async def _handler(self, ws: ServerConnection) -> None:
-        origin = origin_of(ws)
+        origin, client = origin_of(ws), client_of(ws)
+        too_many = self.cap.refusal(client)   # handshakes in flight together may pass _process_request
+        if too_many:
+            await ws.close(1013, too_many)
+            return
+        self.cap.opened(client)
         self.log(f'page connected: {origin}')
         self.clients.add(ws)
-        bucket = TokenBucket(self.command_rate_hz, burst=10)
         try:
             await ws.send(to_json(self.backend.hello()))
             async for text in ws:
                 if isinstance(text, str) and text.startswith('{"ack":'):
                     self._on_ack(ws, text)
                     continue
-                cmd, reason = parse_command(text)
-                if cmd is None:
-                    self.backend.refused(None, origin, reason)
-                    await ws.send(to_json(result_frame(None, Outcome(False, reason))))
-                    continue
-                if cmd.cmd != 'estop' and not bucket.allow(time.monotonic()):
-                    reason = f'too many commands: at most {self.command_rate_hz:g} per second'
-                    self.backend.refused(cmd, origin, reason)
-                    await ws.send(to_json(result_frame(cmd, Outcome(False, reason))))
-                    continue
-                asyncio.create_task(self._execute(ws, cmd, origin))
+                await self._on_command(ws, text, origin, client)
         except ConnectionClosed:
             pass
         finally:
             self.clients.discard(ws)
             self.acked.pop(ws, None)
+            self.confirms.forget(ws)
+            self.cap.closed(client)
             self.log(f'page disconnected: {origin}')
+
+    async def _on_command(self, ws: ServerConnection, text, origin: str, client: str) -> None:
+        """Parse, limit (per client), check and confirm one command, then run it; the E-STOP skips all but parsing."""
+        cmd, reason = parse_command(text)
+        if cmd is None:
+            self.backend.refused(None, origin, reason)
+            await ws.send(to_json(result_frame(None, Outcome(False, reason))))
+            return
+        if cmd.cmd != 'estop':
+            refusal = self._check(ws, cmd, client)
+            if refusal is not None:
+                self.backend.refused(cmd, origin, refusal.message)
+                await ws.send(to_json(result_frame(cmd, refusal)))
+                return
+        asyncio.create_task(self._execute(ws, cmd, origin))
+
+    def _check(self, ws: ServerConnection, cmd, client: str) -> Optional[Outcome]:
+        now = time.monotonic()
+        if not self.limits.allow(client, now):
+            return Outcome(False, f'too many commands: at most {self.command_rate_hz:g} per second from {client}')
+        why_not = self.backend.precheck(cmd)
+        if why_not:
+            return Outcome(False, why_not)
+        return gate(self.confirms, ws, cmd, self.backend.controller_mode(), now)
 
     def _on_ack(self, ws: ServerConnection, text: str) -> None:
         try:

@@ -18,6 +18,7 @@ estimates bit for bit.
 """
 from __future__ import annotations
 
+import math
 from collections import deque
 from typing import List, Optional
 
@@ -25,7 +26,8 @@ import numpy as np
 
 from kite_common.params import ParamSpec
 from kite_control.estimation.base import SensorSample, StateEstimate
-from kite_control.estimation.energy import EnergyMeter, elec_power_generated_w, mech_power_w
+from kite_control.estimation.convergence import CONVERGENCE_SPECS, Convergence
+from kite_control.estimation.energy import POWER_BOUND_SPEC, BoundedEnergy, elec_power_generated_w, mech_power_w
 from kite_control.estimation.kalman_constants import (
     COUNT_INTERVAL_S,
     COUNT_RAD,
@@ -36,7 +38,14 @@ from kite_control.estimation.kalman_constants import (
     SATURATED_SIGMA_A,
     STILL_S,
 )
-from kite_control.estimation.kalman_model import DiscreteShaft, Mat, dot3, initial_state, joseph_update
+from kite_control.estimation.kalman_model import (
+    DiscreteShaft,
+    Mat,
+    dot3,
+    initial_state,
+    innovation_variance,
+    joseph_update,
+)
 from kite_control.estimation.kalman_timing import DeviceClock, DriveTorque
 from kite_control.estimation.lag_filter import LagFilter
 from kite_control.estimation.winch_model import ShaftModel, motor_angle_rad
@@ -62,11 +71,13 @@ KALMAN_SPECS = [
     ParamSpec('storage_coupled', True, 'the storage drum pulls on the cable behind the capstan (as the sim)'),
     ParamSpec('valid_speed_sigma_radps', 20.0, 'estimate valid once the speed uncertainty is below this, rad/s',
               0.01, 1e4),
+    *CONVERGENCE_SPECS,
+    POWER_BOUND_SPEC,
 ]
 
 STAT_NAMES = ('encoder_updates', 'encoder_repeats', 'encoder_late', 'encoder_dropped_late', 'encoder_rejected',
               'voltage_updates', 'voltage_rejected', 'reinits', 'current_saturated', 'encoder_jumps',
-              'encoder_still')
+              'encoder_still', 'power_faults')
 
 
 class KalmanEstimator:
@@ -77,7 +88,9 @@ class KalmanEstimator:
                  voltage_max_current_a: float = 24.0, torque_noise_nm_sqrts: float = 0.02,
                  tension_walk_n_per_sqrts: float = 1000.0, voltage_noise_v: float = 1.0, gate_sigma: float = 6.0,
                  max_late_s: float = 0.25, reset_gap_s: float = 1.0, current_tau_s: float = 0.02,
-                 battery_tau_s: float = 0.5, storage_coupled: bool = True, valid_speed_sigma_radps: float = 20.0):
+                 battery_tau_s: float = 0.5, storage_coupled: bool = True, valid_speed_sigma_radps: float = 20.0,
+                 valid_tension_sigma_n: float = 100.0, converge_samples: int = 8, converge_nis: float = 9.0,
+                 mech_power_bound_w: float = POWER_BOUND_SPEC.default):
         self.winch = winch
         self.model = mod = ShaftModel.from_winch(winch, storage_coupled)
         self._shaft = DiscreteShaft(mod, torque_noise_nm_sqrts, tension_walk_n_per_sqrts)
@@ -93,10 +106,11 @@ class KalmanEstimator:
         self._max_late_s = max_late_s
         self._reset_gap_s = reset_gap_s
         self._valid_sigma2 = valid_speed_sigma_radps ** 2
+        self._convergence = Convergence(valid_speed_sigma_radps, valid_tension_sigma_n, converge_samples, converge_nis)
         self._main_i = LagFilter(current_tau_s)
         self._storage_i = LagFilter(current_tau_s)
         self._battery = LagFilter(battery_tau_s)
-        self._energy = EnergyMeter()
+        self._energy = BoundedEnergy(mech_power_bound_w)
         self.reset()
 
     # -- bookkeeping ---------------------------------------------------------------------------------
@@ -139,6 +153,8 @@ class KalmanEstimator:
 
     def _update(self, z: float, h: List[float], z_pred: float, r: float, gate: bool = True) -> bool:
         """Scalar update in Joseph form; False (and no change) if the innovation fails the gate."""
+        if h[0] != 0.0:   # an encoder angle: how well it was predicted is the start-up test's evidence
+            self._convergence.note((z - z_pred) ** 2 / innovation_variance(self._P, h, r)[1] if gate else math.inf)
         updated = joseph_update(self._x, self._P, z, h, z_pred, r, self._gate2 if gate else None)
         if updated is None:
             return False
@@ -153,6 +169,7 @@ class KalmanEstimator:
         self._clock.start(s.t_s, s.encoder_event_time_s)
         self._dropped_in_row = 0
         self._rejects = 0
+        self._convergence.reset()   # a fresh start converges again before it is valid
 
     def _reinit(self, s: SensorSample) -> None:
         self.stats['reinits'] += 1
@@ -297,17 +314,18 @@ class KalmanEstimator:
         tension = max(0.0, tension_state)
         p_mech = mech_power_w(tension, speed)
         p_elec = elec_power_generated_w(s.main_applied_voltage_v, i_main)
-        e_mech, e_elec = self._energy.update(s.t_s, p_mech, p_elec)
+        valid, e_mech, e_elec = self._energy.update(s.t_s, p_mech, p_elec, self._valid())
+        self.stats['power_faults'] = self._energy.power_faults
         return StateEstimate(
             t_s=s.t_s, estimator=self.name, cable_length_m=theta / k, cable_speed_mps=speed,
             cable_accel_mps2=omega_dot / k, motor_speed_radps=omega, tension_n=tension, main_current_a=i_main,
             storage_current_a=i_storage, battery_voltage_v=v_batt, main_applied_voltage_v=s.main_applied_voltage_v,
             storage_applied_voltage_v=s.storage_applied_voltage_v, mech_power_w=p_mech,
             elec_power_generated_w=p_elec, mech_energy_j=e_mech, elec_energy_generated_j=e_elec,
-            valid=self._valid())
+            valid=valid)
 
     def _valid(self) -> bool:
-        if self.stats['encoder_updates'] >= 2 and self._P[1][1] < self._valid_sigma2:
-            return True
-        # standing still: silence bounds the speed to under a count per STILL_S, whatever P says
-        return self.stats['encoder_still'] >= 2 and self._t - self._t_enc > STILL_S
+        still = self.stats['encoder_still'] >= 2 and self._t - self._t_enc > STILL_S   # silence: < 1 count/STILL_S
+        if not self._convergence.check(self._P[1][1], self._P[2][2], still):
+            return False
+        return still or (self.stats['encoder_updates'] >= 2 and self._P[1][1] < self._valid_sigma2)

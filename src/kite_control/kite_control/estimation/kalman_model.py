@@ -84,11 +84,16 @@ class DiscreteShaft:
         return x_new, [[n00, n01, n02], [n01, n11, n12], [n02, n12, n22]]
 
 
+def innovation_variance(p: Mat, h: List[float], r: float) -> Tuple[List[float], float]:
+    """(P h^T, S = h P h^T + r) of a scalar measurement."""
+    ph = [p[i][0] * h[0] + p[i][1] * h[1] + p[i][2] * h[2] for i in range(3)]
+    return ph, h[0] * ph[0] + h[1] * ph[1] + h[2] * ph[2] + r
+
+
 def joseph_update(x: List[float], p: Mat, z: float, h: List[float], z_pred: float, r: float,
                   gate2: Optional[float]) -> Optional[Tuple[List[float], Mat]]:
     """Scalar update in Joseph form; None if the innovation fails the gate (gate2: sigma^2, None: no gate)."""
-    ph = [p[i][0] * h[0] + p[i][1] * h[1] + p[i][2] * h[2] for i in range(3)]
-    s = h[0] * ph[0] + h[1] * ph[1] + h[2] * ph[2] + r
+    ph, s = innovation_variance(p, h, r)
     nu = z - z_pred
     if gate2 is not None and nu * nu > gate2 * s:
         return None

@@ -22,16 +22,18 @@ from kite_common.main import run_node
 from kite_common.node_params import ParamTable
 from kite_common.params import ParamSpec
 from kite_common.qos import LATCHED
-from kite_control.console import frames
-from kite_control.console.auth import serve_refusal
+from kite_control.console import field, frames
+from kite_control.console.auth import is_loopback, new_token, serve_refusal
 from kite_control.console.commands import MODE_STOP, Command, Outcome, allowed_now, log_text, record_fields
+from kite_control.console.confirm import CONFIRM_TTL_S
 from kite_control.console.health import HealthBook
 from kite_control.console.live import LiveState
 from kite_control.console.server import ConsoleServer
 from kite_control.console.services import EstopJoin, call, call_simple, mode_outcome, success_outcome
 from kite_control.console.setpoints import ParamClients, SetpointRelay
 from kite_interfaces.msg import ControllerStatus, GliderState, LinkStatus, OperatorCommand, WinchState
-from kite_interfaces.srv import EStop, ReleaseCable, SetMode
+from kite_interfaces.srv import EStop, ReleaseCable, SetCableLength, SetMode
+from kite_model.contract import MODE_LAUNCH
 
 # the controller's set-points the page edits: drive currents, launch time, cable limits, pitches
 SETPOINT_PATTERN = (r'^(launch\.(time|pitch)|reactions\.pitch_hold'
@@ -39,12 +41,15 @@ SETPOINT_PATTERN = (r'^(launch\.(time|pitch)|reactions\.pitch_hold'
 SPECS = [
     ParamSpec('port', 8080, 'TCP port of the page (0: any free port, see /diagnostics)', 0, 65535, read_only=True),
     ParamSpec('bind_address', '127.0.0.1', 'address to listen on; not loopback needs token', read_only=True),
-    ParamSpec('token', '', 'secret every request must carry when bind_address is not loopback', read_only=True),
+    ParamSpec('token', '', 'secret every request must carry when bind_address is not loopback (>= 16 characters; '
+              'empty: one is generated and printed once)', read_only=True),
     ParamSpec('replay', False, 'show a replayed bag: all commands disabled'),
     ParamSpec('detect_replay', True, 'treat the graph as a replay when a replay/player node publishes the data'),
     ParamSpec('frame_rate_hz', 20.0, 'frames to the page per second', 10.0, 20.0, read_only=True),
-    ParamSpec('command_rate_hz', 5.0, 'commands per second a page may send on average (e-stop unlimited)',
+    ParamSpec('command_rate_hz', 5.0, 'commands per second a client (address) may send on average (e-stop unlimited)',
               0.5, 50.0),
+    ParamSpec('confirm_timeout_s', CONFIRM_TTL_S, 'a dangerous command runs only when its confirmation comes back '
+              'within this, s', 1.0, 30.0, read_only=True),
     ParamSpec('controller_node', '/controller', 'node whose parameters are the set-points', read_only=True),
     ParamSpec('setpoint_pattern', SETPOINT_PATTERN,
               'regular expression selecting the set-point parameters (empty, or none matching: all writable numbers)'),
@@ -55,6 +60,12 @@ SPECS = [
     ParamSpec('data_stale_s', 1.0, 'age after which live data raises an alarm', 0.1, 60.0),
     ParamSpec('diag_stale_s', 3.0, 'age after which a node without diagnostics is stale', 1.0, 60.0),
     ParamSpec('battery_low_v', 21.0, 'battery alarm threshold', 0.0, 60.0),
+    # the field day (console/field.py)
+    ParamSpec('cable_service', '/winch_driver/set_cable_length', 'cable length reference (SetCableLength)',
+              read_only=True),
+    ParamSpec('preflight_report', '~/.local/state/kite/preflight.json', 'the checklist kite preflight writes'),
+    ParamSpec('require_preflight', False, 'LAUNCH only with a passed checklist (the field profile: true)'),
+    ParamSpec('preflight_max_age_s', 1800.0, 'a checklist older than this does not count for LAUNCH', 60.0, 86400.0),
 ]
 REPLAY_WORDS = ('replay', 'player')
 
@@ -79,6 +90,7 @@ class ConsoleNode(Node):
         self.mode_cli = self.create_client(SetMode, self.p['set_mode_service'])
         self.record_cli = self.create_client(SetBool, self.p['record_service'])
         self.release_cli = self.create_client(ReleaseCable, self.p['release_service'])
+        self.cable_cli = self.create_client(SetCableLength, self.p['cable_service'])
         self.setpoints = SetpointRelay(ParamClients(
             self.create_client(ListParameters, f'{ctl}/list_parameters'),
             self.create_client(DescribeParameters, f'{ctl}/describe_parameters'),
@@ -87,7 +99,9 @@ class ConsoleNode(Node):
             self.p['controller_node'], self.p['setpoint_pattern'], self.live.lock, log=self.get_logger().info)
 
         self.server: Optional[ConsoleServer] = None
-        self.server_error = serve_refusal(self.p['bind_address'], self.p['token'])
+        # a network bind without a token gets a random one: shown once on stdout, not a parameter, never logged
+        self.token = self.p['token'] or ('' if is_loopback(self.p['bind_address']) else new_token())
+        self.server_error = serve_refusal(self.p['bind_address'], self.token)
         if self.server_error is None:
             self._start_server()
         if self.server_error:
@@ -97,11 +111,14 @@ class ConsoleNode(Node):
         self.create_timer(1.0, self.setpoints.tick)
 
     def _start_server(self) -> None:
-        self.server = ConsoleServer(self, self.p['bind_address'], self.p['port'], self.p['token'],
+        self.server = ConsoleServer(self, self.p['bind_address'], self.p['port'], self.token,
                                     self.p['frame_rate_hz'], log=self.get_logger().info,
-                                    command_rate_hz=self.p['command_rate_hz'])
+                                    command_rate_hz=self.p['command_rate_hz'],
+                                    confirm_ttl_s=self.p['confirm_timeout_s'])
         if self.server.start():
-            self.get_logger().info(f'console at {self.url()}' + (' (token required)' if self.p['token'] else ''))
+            self.get_logger().info(f'console at {self.url()}' + (' (token required)' if self.token else ''))
+            if self.token and not self.p['token']:
+                print(f'console token (generated, shown only here): {self.url()}?token={self.token}', flush=True)
         else:
             self.server_error = self.server.error or 'console server did not start'
 
@@ -120,8 +137,10 @@ class ConsoleNode(Node):
             return ERROR, self.server_error, {'url': self.url()}
         values = {'url': self.url(), 'pages': len(self.server.clients), 'frames_sent': self.server.frames_sent,
                   'frames_skipped_slow_page': self.server.frames_skipped,
-                  'refused_requests': self.server.refused_requests, 'replay': self.replay,
-                  'token_required': bool(self.p['token'])}
+                  'refused_requests': self.server.refused_requests,
+                  'throttled_requests': self.server.throttled_requests,
+                  'open_confirmations': len(self.server.confirms), 'replay': self.replay,
+                  'token_required': bool(self.token), 'token_generated': bool(self.token and not self.p['token'])}
         if self.server.error:
             return ERROR, self.server.error, values
         return (WARN if self.replay else OK), ('replay: commands disabled' if self.replay else 'serving'), values
@@ -166,13 +185,37 @@ class ConsoleNode(Node):
 
     def frame(self) -> dict:
         now = time.monotonic()
-        return self.live.frame(now, self.setpoints, self._flags(), self.record_cli.service_is_ready())
+        f = self.live.frame(now, self.setpoints, self._flags(), self.record_cli.service_is_ready())
+        f['field'] = self._field()
+        return f
+
+    def _field(self) -> dict:
+        """The checklist before LAUNCH and the cable-length reference (console/field.py)."""
+        report = field.load_report(self.p['preflight_report'])
+        with self.live.lock:
+            driver = dict(self.live.health.diag.get('winch_driver', {}).get('values', {}))
+        return {'preflight': report, 'require_preflight': self.p['require_preflight'],
+                'launch_block': field.launch_block(report, self.p['require_preflight'], self.p['preflight_max_age_s']),
+                'cable': field.cable_state(driver), 'cable_service': self.cable_cli.service_is_ready()}
 
     def refused(self, cmd: Optional[Command], origin: str, reason: str) -> None:
         if cmd is None:
             self.get_logger().warning(f'refused a message from {origin}: {reason}')
             return
         self._log_command(cmd, origin, Outcome(False, reason))
+
+    def precheck(self, cmd: Command) -> Optional[str]:
+        """Why cmd may not go out now (replay; LAUNCH without a passed checklist), or None."""
+        why_not = allowed_now(cmd, self.replay, self.estop_cli.service_is_ready())
+        if not why_not and cmd.cmd == 'set_mode' and cmd.args['mode'] == MODE_LAUNCH:
+            why_not = field.launch_block(field.load_report(self.p['preflight_report']), self.p['require_preflight'],
+                                         self.p['preflight_max_age_s'])
+        return why_not
+
+    def controller_mode(self) -> Optional[int]:
+        """The controller's mode from its latest /controller/status (None before one arrived)."""
+        with self.live.lock:
+            return None if self.live.controller is None else self.live.controller.get('mode')
 
     def submit(self, cmd: Command, origin: str) -> concurrent.futures.Future:
         out: concurrent.futures.Future = concurrent.futures.Future()
@@ -182,7 +225,7 @@ class ConsoleNode(Node):
             if not out.done():
                 out.set_result(outcome)
 
-        why_not = allowed_now(cmd, self.replay, self.estop_cli.service_is_ready())
+        why_not = self.precheck(cmd)
         if why_not:
             finish(Outcome(False, why_not))
             return out
@@ -228,6 +271,11 @@ class ConsoleNode(Node):
     def _do_release_cable(self, cmd, origin, finish) -> None:
         call_simple(self.release_cli, ReleaseCable.Request(servo=0, pulse_us=0, origin=origin),
                     self.p['release_service'], finish, success_outcome)
+
+    def _do_set_cable_length(self, cmd, origin, finish) -> None:
+        call_simple(self.cable_cli, SetCableLength.Request(length_m=cmd.args['length_m'], confirm=cmd.args['confirm'],
+                                                           origin=origin), self.p['cable_service'], finish,
+                    success_outcome)
 
     def _do_set_param(self, cmd, origin, finish) -> None:
         self.setpoints.set_param(cmd, finish)

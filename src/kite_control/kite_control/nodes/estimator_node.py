@@ -76,6 +76,7 @@ class EstimatorNode(Node):
         self._bad = 0
         self._last_bad = ''
         self._last: Optional[StateEstimate] = None
+        self._power_faults_reported = 0
         self._build()
         self.diagnostics = Diagnostics(self, self._report)
 
@@ -92,6 +93,7 @@ class EstimatorNode(Node):
         settings = {n[len(prefix):]: v for n, v in self.params.values.items() if n.startswith(prefix)}
         self.estimator = make_estimator(kind, self._winch(), **settings)
         self._last = None
+        self._power_faults_reported = 0
         self.get_logger().info(f'estimator {kind} (fresh) with {settings}')
 
     MAX_DRAIN = 1000  # per wake-up, so that timers (/diagnostics) still get their turn
@@ -122,6 +124,7 @@ class EstimatorNode(Node):
             for name in _STATE_FIELDS:
                 setattr(out, name, getattr(self._last, name))
         out.estimator = self.estimator.name
+        out.cable_length_unverified = bool(msg.cable_length_unverified)
         out.valid = bool(est is not None and est.valid and not (msg.fault_flags & _UNTRUSTED))
         self._pub.publish(out)
 
@@ -135,6 +138,12 @@ class EstimatorNode(Node):
             values['last_bad_sample'] = self._last_bad
             self._last_bad = ''
             return ERROR, 'bad sensor messages received', values
+        faults = int(values.get('power_faults', 0))
+        if faults > self._power_faults_reported:   # a fault of the estimate, not of the winch: say so
+            new, self._power_faults_reported = faults - self._power_faults_reported, faults
+            return WARN, (f'estimate fault: |T*v| beyond {self.estimator.name}.mech_power_bound_w '
+                          f'({self.params[self.estimator.name + ".mech_power_bound_w"]:g} W) in {new} samples: '
+                          'published not valid, not counted in the energies'), values
         if rate == 0:
             return WARN, 'no /winch/sensors', values
         if not values['valid']:

@@ -76,6 +76,7 @@ def _load_plant(scenario: str, overrides, airborne: bool, home):
     # the home position is the scenario's site, so /sim/truth and MAVLink agree; `set` still wins
     site = [f'site.{key}={value!r}' for key, value in zip(('lat_deg', 'lon_deg', 'alt_m'), home, strict=True)]
     plant = Plant(load_scenario(scenario, site + [o for o in overrides if o.strip()]))
+    plant.encoder.set_reversed(plant.scenario.encoder_reversed)    # sensors.encoder_reversed (a wiring fault)
     if airborne:
         plant.launch_airborne()
     return plant

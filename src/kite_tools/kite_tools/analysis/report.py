@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from kite_control.bag.mcap_reader import BagReader  # noqa: E402
+from kite_control.estimation.energy import MECH_POWER_BOUND_W  # noqa: E402
 from kite_model.contract import FAULT_NAMES, MODE_NAMES, PHASE_REEL_IN, PHASE_REEL_OUT  # noqa: E402
 from kite_tools.analysis.decode import Decoder, columns, decoded  # noqa: E402
 
@@ -27,7 +28,7 @@ MODE_COLOURS = {'STOP': '#dddddd', 'LAUNCH': '#ffd27f', 'DEPLOY': '#a6dba0', 'RE
 DRIVER_FAULTS = FAULT_NAMES
 STATE_FIELDS = ['main_applied_voltage_v', 'storage_applied_voltage_v', 'main_current_a', 'storage_current_a',
                 'mech_power_w', 'elec_power_generated_w', 'cable_length_m', 'cable_speed_mps', 'tension_n',
-                'battery_voltage_v', 'mech_energy_j', 'elec_energy_generated_j']
+                'battery_voltage_v', 'mech_energy_j', 'elec_energy_generated_j', 'valid']
 # (file, title, [(field, label)], y label) -- thesis Figures 10.24-10.32
 PLOTS = [
     ('voltages.png', 'Applied voltages', [('main_applied_voltage_v', 'main drive'),
@@ -171,16 +172,27 @@ def _first_messages(bag: BagReader):
             break
 
 
+def counted_states(st: Dict[str, np.ndarray]) -> np.ndarray:
+    """The states the totals count: valid, with a mechanical power the winch can have (a bag of an older
+    estimator may hold a `valid` start-up transient of ~1 MW: issue 22)."""
+    return (st['valid'] > 0.5) & (np.abs(st['mech_power_w']) <= MECH_POWER_BOUND_W)
+
+
 def _totals(t: np.ndarray, st: Dict[str, np.ndarray]) -> dict:
+    """Totals over the counted states only: energies grow only between two of them."""
     span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
-    mech = float(st['mech_energy_j'][-1] - st['mech_energy_j'][0])
-    elec = float(st['elec_energy_generated_j'][-1] - st['elec_energy_generated_j'][0])
-    return {'duration_s': span, 'mech_energy_j': mech, 'elec_energy_generated_j': elec,
-            'mean_mech_power_w': mech / span if span > 0 else 0.0,
-            'mean_elec_power_w': elec / span if span > 0 else 0.0,
+    ok = counted_states(st)
+    pairs = ok[1:] & ok[:-1]
+    counted_s = float(np.sum(np.diff(t)[pairs]))
+    mech = float(np.sum(np.diff(st['mech_energy_j'])[pairs]))
+    elec = float(np.sum(np.diff(st['elec_energy_generated_j'])[pairs]))
+    return {'duration_s': span, 'counted_s': counted_s, 'states': int(len(ok)), 'states_not_counted': int(np.sum(~ok)),
+            'mech_energy_j': mech, 'elec_energy_generated_j': elec,
+            'mean_mech_power_w': mech / counted_s if counted_s > 0 else 0.0,
+            'mean_elec_power_w': elec / counted_s if counted_s > 0 else 0.0,
             'efficiency': elec / mech if mech > 0 else 0.0,
-            'min_battery_v': float(np.min(st['battery_voltage_v'])),
-            'max_tension_n': float(np.max(st['tension_n'])),
+            'min_battery_v': float(np.min(st['battery_voltage_v'][ok])) if ok.any() else None,
+            'max_tension_n': float(np.max(st['tension_n'][ok])) if ok.any() else None,
             'cable_range_m': [float(np.min(st['cable_length_m'])), float(np.max(st['cable_length_m']))]}
 
 
@@ -200,7 +212,9 @@ def markdown(s: dict) -> str:
                 ' mean elec W | efficiency | min battery V | max tension N |', '| ---: ' * 8 + '|',
                 f'| {_f(tot["duration_s"])} | {_f(tot["mech_energy_j"])} | {_f(tot["elec_energy_generated_j"])} | '
                 f'{_f(tot["mean_mech_power_w"])} | {_f(tot["mean_elec_power_w"])} | {_f(100 * tot["efficiency"])} % '
-                f'| {_f(tot["min_battery_v"])} | {_f(tot["max_tension_n"])} |', '']
+                f'| {_f(tot["min_battery_v"])} | {_f(tot["max_tension_n"])} |', '',
+                f'Only valid states with |mech power| <= {MECH_POWER_BOUND_W:g} W count: {tot["states_not_counted"]} '
+                f'of {tot["states"]} did not ({_f(tot["counted_s"])} s counted).', '']
     out += ['## Cycles (the controller\'s accounting)', '']
     if s['cycles']:
         out += ['| cycle | start s | duration s | mech J | elec J | mean mech W | mean elec W | efficiency |'

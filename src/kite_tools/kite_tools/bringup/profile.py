@@ -1,7 +1,9 @@
 """`kite up` profiles: which nodes a graph has, their parameters and the safe shutdown order.
 
 The `winch:` section (kite_model.winch_settings: gear ratio, capstan radius, motor constants, encoder counts)
-is set once and given to every node as its `winch.*` parameters; a node's own `winch.*` entry wins."""
+is set once and given to every node as its `winch.*` parameters; a node's own `winch.*` entry wins. The
+calibration `kite calibrate` wrote beside the profile (bringup.calibration_overlay) becomes the winch driver's
+`calibration.*` parameters."""
 from __future__ import annotations
 
 import os
@@ -11,9 +13,10 @@ from typing import Any, Dict, List
 from kite_common.params import check, specs_from_dataclass
 from kite_common.yamlfile import ConfigError, YamlDoc, load_yaml
 from kite_model.winch_settings import WinchSettings
+from kite_tools.bringup import calibration_overlay
 
 NODE_KEYS = {'name', 'package', 'executable', 'lifecycle', 'parameters', 'required'}
-TOP_KEYS = {'description', 'nodes', 'shutdown_order', 'winch'}
+TOP_KEYS = {'description', 'nodes', 'shutdown_order', 'winch', 'calibration'}
 WINCH_SPECS = {s.name: s for s in specs_from_dataclass(WinchSettings)}
 
 
@@ -34,6 +37,7 @@ class Profile:
     nodes: List[NodeSpec]
     shutdown_order: List[str]
     winch: Dict[str, Any] = field(default_factory=dict)
+    calibration_path: str = ''        # the calibration file loaded into the winch driver's parameters ('' none)
 
     def node(self, name: str) -> NodeSpec:
         return next(n for n in self.nodes if n.name == name)
@@ -119,4 +123,8 @@ def load_profile(name_or_path: str) -> Profile:
             raise doc.error(f'shutdown_order.{i}', f"'{name}' is not a node of this profile")
     # Nodes not named in shutdown_order stop after the named ones, in reverse start order.
     order = list(order) + [n for n in reversed(names) if n not in order]
-    return Profile(doc.path, str(doc.data.get('description', '')), nodes, order, _winch_block(doc))
+    cal_path, cal_values = calibration_overlay.load(doc.path, doc.data.get('calibration'))
+    for n in nodes:
+        if n.name == calibration_overlay.NODE:
+            n.parameters.update(cal_values)         # measured on the day: over the profile's values
+    return Profile(doc.path, str(doc.data.get('description', '')), nodes, order, _winch_block(doc), cal_path)

@@ -14,6 +14,11 @@ SUBCOMMANDS = {
     'replay': ('kite_tools.cli.replay', 'publish a recorded bag again with its timing'),
     'report': ('kite_tools.cli.report', 'plots and summary of a recorded bag'),
     'identify': ('kite_tools.cli.identify', "the winch's parameters from a recorded test"),
+    'calibrate': ('kite_tools.cli.calibrate', "the analog sensors' zeros and gains on the day, beside the profile"),
+    'cable': ('kite_tools.cli.cable', "the cable-length reference: show it, set it (--set M) or confirm it"),
+    'preflight': ('kite_tools.cli.preflight', 'the pre-flight checklist: PASS, WARN or FAIL; exit 0 if nothing fails'),
+    'sweep': ('kite_tools.cli.sweep', 'many batch runs over axes of a scenario, on Dask: table and power curve'),
+    'tune': ('kite_tools.cli.tune', 'search controller set-points per wind (Optuna on Dask): a gain schedule'),
 }
 
 

@@ -81,6 +81,10 @@ class Backend(ABC):
     def read(self) -> SensorSnapshot:
         return self.snapshot
 
+    def report(self) -> Dict[str, str]:
+        """What the devices say they are and the hardware failsafe's state (/diagnostics, kite preflight)."""
+        return {}
+
 
 def available() -> Dict[str, Any]:
     """Registered backends: name -> entry point."""

@@ -5,7 +5,8 @@
   storage current) and a VoltageInput with SENSOR_TYPE_1135 (battery). The raw ratio / volts are read
   and converted by kite_winch_driver.conversions, as the sim backend does.
 - AdvancedServo 1061 (serial 98473): RCServo channels 3 (main) and 4 (storage) into the Sabertooth,
-  positions scaled to read in microseconds, speed ramping off.
+  positions scaled to read in microseconds, speed ramping off, the board's failsafe timer enabled on both
+  (phidget_failsafe: reset every frame; a killed or hung driver leaves no pulse running).
 
 The library module is a parameter (`phidget_library`) so that tests can run this backend against a
 fake of the classes it uses. Phidget callbacks run on the library's threads: the sink must lock.
@@ -15,6 +16,7 @@ from __future__ import annotations
 import importlib
 import math
 import threading
+import time
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any, Callable, Dict, List, Mapping, Optional
@@ -22,6 +24,7 @@ from typing import Any, Callable, Dict, List, Mapping, Optional
 from kite_common.params import ParamSpec
 from kite_model.rc_pulse import NEUTRAL_US
 from kite_winch_driver.backends.base import Backend, BackendError, SensorSink
+from kite_winch_driver.backends.phidget_failsafe import EEPHIDGET_FAILSAFE, EPHIDGET_FAILSAFE, ServoFailsafe
 
 EPHIDGET_TIMEOUT = 3
 EPHIDGET_NOTATTACHED = 52
@@ -94,6 +97,10 @@ class PhidgetBackend(Backend):
         self.last_error = ''
         self._event_time_s = 0.0
         self.pulse_limits = {'servo_main': (1000.0, 2000.0), 'servo_storage': (1000.0, 2000.0)}
+        self.failsafe: Optional[ServoFailsafe] = None
+        self._failsafe_ready = False          # set once every channel is open: attach handlers then enable it
+        self._reopening: set = set()
+        self.devices: Dict[str, str] = {}     # key -> what the board says it is (name, SKU, serial, firmware)
 
     # ---- configure -----------------------------------------------------------------------
     def configure(self, settings: Mapping[str, Any], sink: SensorSink, node: Optional[Any] = None) -> None:
@@ -109,26 +116,8 @@ class PhidgetBackend(Backend):
                 raise BackendError(f"cannot load the phidget22 library '{settings.get('phidget_library')}': {exc}; "
                                    'is the phidget22 wheel installed with libusb-1.0-0?') from exc
         lib, s = self._lib, settings
-        plan = [
-            ('encoder', f"encoder (HighSpeed Encoder 1047 serial {s['encoder_serial']} "
-                        f"channel {s['encoder_channel']})", lib.Encoder, s['encoder_serial'],
-             s['encoder_channel'], s['encoder_hub_port'], self._setup_encoder),
-            ('main_current', f"main current sensor (1122 on InterfaceKit {s['ifkit_serial']} "
-                             f"input {s['main_current_channel']})", lib.VoltageRatioInput, s['ifkit_serial'],
-             s['main_current_channel'], s['ifkit_hub_port'], self._setup_current),
-            ('storage_current', f"storage current sensor (1122 on InterfaceKit {s['ifkit_serial']} "
-                                f"input {s['storage_current_channel']})", lib.VoltageRatioInput, s['ifkit_serial'],
-             s['storage_current_channel'], s['ifkit_hub_port'], self._setup_current),
-            ('battery', f"battery voltage sensor (1135 on InterfaceKit {s['ifkit_serial']} "
-                        f"input {s['battery_voltage_channel']})", lib.VoltageInput, s['ifkit_serial'],
-             s['battery_voltage_channel'], s['ifkit_hub_port'], self._setup_battery),
-            ('servo_main', f"main drive servo output (AdvancedServo 1061 serial {s['servo_serial']} "
-                           f"channel {s['servo_main_channel']})", lib.RCServo, s['servo_serial'],
-             s['servo_main_channel'], -1, self._setup_servo),
-            ('servo_storage', f"storage drive servo output (AdvancedServo 1061 serial {s['servo_serial']} "
-                              f"channel {s['servo_storage_channel']})", lib.RCServo, s['servo_serial'],
-             s['servo_storage_channel'], -1, self._setup_servo),
-        ]
+        self.failsafe = ServoFailsafe(lib.PhidgetException, describe)
+        plan = channel_plan(lib, s, self)
         self._analog = {'main_current': math.nan, 'storage_current': math.nan, 'battery': math.nan}
         self._seen = set()
         try:
@@ -137,6 +126,12 @@ class PhidgetBackend(Backend):
         except BackendError:
             self.close()
             raise
+        # after every channel is open: the timers must not run out while a later board attaches
+        self._failsafe_ready = True
+        for entry in self._servos():
+            self._enable_failsafe(entry)
+        # the 1047 counts from 0 when its channel opens: the cable reference has a count before the first event
+        sink.on_encoder(0, 0, 0.0, 0.0)
 
     def _open(self, key, label, cls, serial, channel, hub_port, setup, timeout_ms) -> None:
         lib = self._lib
@@ -181,6 +176,7 @@ class PhidgetBackend(Backend):
             if self._sink:
                 self._sink.on_device(entry.label, False, f'{entry.label}: set-up after attach failed: {describe(exc)}')
             return
+        self.devices[entry.key] = _device_info(entry)
         if self._sink:
             self._sink.on_device(entry.label, True)
 
@@ -191,6 +187,21 @@ class PhidgetBackend(Backend):
     def _error(self, entry: _Channel, code: int, text: str) -> None:
         # kept for diagnostics only: the raw reading still arrives (a saturated 1122 reads its rail)
         self.last_error = f'{entry.label}: error event {code} ({text})'
+        if code == EEPHIDGET_FAILSAFE:
+            self._failsafe_fired(entry, f'error event {code} ({text})')
+
+    def _enable_failsafe(self, entry: _Channel) -> None:
+        self.failsafe.enable(entry.key, entry.label, entry.ch, float(self._settings.get('hardware_failsafe_s', 0.15)))
+
+    def _failsafe_fired(self, entry: _Channel, how: str) -> None:
+        """The board's failsafe ran out (frames stopped): it disengaged; the channel is reopened to recover."""
+        self.failsafe.fired(entry.key)
+        if self._sink:
+            self._sink.on_device(entry.label, False, f'{entry.label}: hardware failsafe fired ({how}): the board '
+                                                     'disengaged the output; reopening the channel')
+        if entry.key not in self._reopening:
+            self._reopening.add(entry.key)
+            threading.Thread(target=reopen, args=(self, entry), name=f'reopen-{entry.key}', daemon=True).start()
 
     def _setup_encoder(self, entry: _Channel) -> None:
         entry.ch.setDataInterval(int(self._settings['encoder_data_interval_ms']))
@@ -213,6 +224,8 @@ class PhidgetBackend(Backend):
         ch.setMinPosition(lo)
         ch.setSpeedRampingState(False)      # the driver's own slew limit shapes the pulses
         ch.setTargetPosition(NEUTRAL_US)
+        if self._failsafe_ready:            # a re-plugged or reopened board: its failsafe again, before engaging
+            self._enable_failsafe(entry)
         if self._engaged:
             ch.setEngaged(True)
 
@@ -247,6 +260,11 @@ class PhidgetBackend(Backend):
         return [self._channels[k] for k in ('servo_main', 'servo_storage') if k in self._channels]
 
     def activate(self) -> None:
+        missing = self.failsafe.missing() if self.failsafe is not None else 'not configured'
+        if missing and self._settings.get('require_hardware_failsafe', False):
+            raise BackendError(f'hardware failsafe not available: {missing}; require_hardware_failsafe is true '
+                               '(the field profile): the outputs stay disengaged. Update the 1061 firmware, or set '
+                               'require_hardware_failsafe false only with a hardware e-stop in the battery line')
         self._engaged = True
         for entry in self._servos():
             try:
@@ -264,7 +282,11 @@ class PhidgetBackend(Backend):
                 continue
             try:
                 entry.ch.setTargetPosition(float(pulse))
+                self.failsafe.reset(key, entry.ch)
             except self._lib.PhidgetException as exc:
+                if exc.code == EPHIDGET_FAILSAFE:
+                    self._failsafe_fired(entry, describe(exc))
+                    continue
                 cause = (f'{entry.label} not attached ({describe(exc)})' if exc.code == EPHIDGET_NOTATTACHED
                          else f'{entry.label}: setTargetPosition({pulse:.0f}) failed: {describe(exc)}')
                 self._sink.on_device(entry.label, False, cause)
@@ -279,8 +301,17 @@ class PhidgetBackend(Backend):
     def deactivate(self) -> None:
         self.go_safe()
 
+    def report(self) -> Dict[str, str]:
+        """For /diagnostics and kite preflight: each board as it names itself, and the hardware failsafe."""
+        out = {f'device.{k}': v for k, v in sorted(self.devices.items())}
+        out['hardware_failsafe'] = self.failsafe.status() if self.failsafe is not None else 'OFF: not configured'
+        for k, note in sorted(self.failsafe.notes.items() if self.failsafe is not None else ()):
+            out[f'hardware_failsafe.{k}'] = note
+        return out
+
     def close(self) -> None:
         self.go_safe()
+        self._failsafe_ready = False
         self._engaged = False
         for entry in list(self._channels.values()):
             try:
@@ -293,3 +324,53 @@ class PhidgetBackend(Backend):
             except Exception:
                 pass
         self._channels.clear()
+
+
+def _device_info(entry: _Channel) -> str:
+    """'<name> (<SKU>) serial <n> firmware <version>, <label>' as the attached board reports it."""
+    ch = entry.ch
+    try:
+        return (f'{ch.getDeviceName()} ({ch.getDeviceSKU()}) serial {ch.getDeviceSerialNumber()} firmware '
+                f'{ch.getDeviceVersion()}: {entry.label}')
+    except Exception as exc:  # an old library or board without the call: say so, the channel still works
+        return f'attached ({describe(exc)} asking for its name): {entry.label}'
+
+
+# key, label (the serial and channel filled in), class, serial, channel and hub-port parameters, set-up
+_PLAN = (
+    ('encoder', 'encoder (HighSpeed Encoder 1047 serial {} channel {})', 'Encoder', 'encoder_serial', 'encoder_channel',
+     'encoder_hub_port', '_setup_encoder'),
+    ('main_current', 'main current sensor (1122 on InterfaceKit {} input {})', 'VoltageRatioInput', 'ifkit_serial',
+     'main_current_channel', 'ifkit_hub_port', '_setup_current'),
+    ('storage_current', 'storage current sensor (1122 on InterfaceKit {} input {})', 'VoltageRatioInput',
+     'ifkit_serial', 'storage_current_channel', 'ifkit_hub_port', '_setup_current'),
+    ('battery', 'battery voltage sensor (1135 on InterfaceKit {} input {})', 'VoltageInput', 'ifkit_serial',
+     'battery_voltage_channel', 'ifkit_hub_port', '_setup_battery'),
+    ('servo_main', 'main drive servo output (AdvancedServo 1061 serial {} channel {})', 'RCServo', 'servo_serial',
+     'servo_main_channel', None, '_setup_servo'),
+    ('servo_storage', 'storage drive servo output (AdvancedServo 1061 serial {} channel {})', 'RCServo',
+     'servo_serial', 'servo_storage_channel', None, '_setup_servo'),
+)
+
+
+def channel_plan(lib: Any, s: Mapping[str, Any], b: 'PhidgetBackend') -> List[tuple]:
+    """(key, label, class, serial, channel, hub port, set-up) of each channel, in the order they are opened."""
+    return [(key, label.format(s[serial], s[channel]), getattr(lib, cls), s[serial], s[channel],
+             s[hub] if hub else -1, getattr(b, setup)) for key, label, cls, serial, channel, hub, setup in _PLAN]
+
+
+def reopen(b: 'PhidgetBackend', entry: _Channel) -> None:
+    """Close and reopen a channel whose failsafe fired (the one way out of that state); its attach handler sets
+    it up again, failsafe included."""
+    try:
+        try:
+            entry.ch.close()
+        except b._lib.PhidgetException:
+            pass
+        time.sleep(0.05)
+        entry.ch.openWaitForAttachment(int(b._settings['attach_timeout_ms']))
+    except b._lib.PhidgetException as exc:
+        if b._sink:
+            b._sink.on_device(entry.label, False, f'{entry.label}: reopen after the failsafe failed: {describe(exc)}')
+    finally:
+        b._reopening.discard(entry.key)

@@ -36,11 +36,13 @@ class SimBackend(Backend):
         self._pub = None
         self._engaged = False
         self._sink: Optional[SensorSink] = None
+        self._topics = ''
 
     def configure(self, settings: Mapping[str, Any], sink: SensorSink, node: Optional[Any] = None) -> None:
         if node is None:
             raise BackendError('the sim backend needs the driver node to reach the hardware seam topics')
         self._node, self._sink = node, sink
+        self._topics = ', '.join(settings[k] for k in ('sim_encoder_topic', 'sim_analog_topic', 'sim_servo_topic'))
         self._pub = node.create_publisher(HwServo, settings['sim_servo_topic'], STREAM)
         self._subs = [node.create_subscription(HwEncoder, settings['sim_encoder_topic'], self._on_encoder, STREAM),
                       node.create_subscription(HwAnalog, settings['sim_analog_topic'], self._on_analog, STREAM)]
@@ -73,6 +75,10 @@ class SimBackend(Backend):
             self._pub.publish(msg)
         except Exception:  # context already shut down (SIGINT): the sim's pulse timeout stops the motors
             pass
+
+    def report(self):
+        return {'device.seam': f"simulator hardware seam: {self._topics}",
+                'hardware_failsafe': "sim: the sim node's pulse timeout stands in for the Sabertooth's R/C timeout"}
 
     def activate(self) -> None:
         self._engaged = True

@@ -15,7 +15,9 @@ from kite_model.phidgets import motor_angle_from_counts
 from kite_winch_driver.safety import Outputs, Readings, Safety, fault_names
 
 
-def sensors_msg(r: Readings, out: Outputs, faults: int, counts_per_rev: int, stamp) -> WinchSensors:
+def sensors_msg(r: Readings, out: Outputs, faults: int, counts_per_rev: int, stamp,
+                wire_pulses_us: Optional[Tuple[float, float]] = None, unverified: bool = False) -> WinchSensors:
+    """wire_pulses_us: the pulses as written (mirrored for a reversed drive); default the outputs' own."""
     msg = WinchSensors()
     msg.header.stamp = stamp
     msg.header.frame_id = 'winch'
@@ -31,9 +33,11 @@ def sensors_msg(r: Readings, out: Outputs, faults: int, counts_per_rev: int, sta
     msg.battery_sensor_v = float(r.battery_sensor_v)
     msg.main_applied_voltage_v = float(out.main_applied_v)
     msg.storage_applied_voltage_v = float(out.storage_applied_v)
-    msg.main_pulse_us = float(out.main_pulse_us)
-    msg.storage_pulse_us = float(out.storage_pulse_us)
+    main_us, storage_us = wire_pulses_us or (out.main_pulse_us, out.storage_pulse_us)
+    msg.main_pulse_us = float(main_us)
+    msg.storage_pulse_us = float(storage_us)
     msg.fault_flags = int(faults)
+    msg.cable_length_unverified = bool(unverified)
     return msg
 
 

@@ -25,10 +25,18 @@ from kite_common.realtime import request_realtime
 from kite_interfaces.msg import WinchCommand, WinchSensors
 from kite_interfaces.srv import EStop
 from kite_winch_driver.backends.base import BackendError, available, load_backend
+from kite_winch_driver.calibration import wire_pulses
 from kite_winch_driver.core import DriverCore
 from kite_winch_driver.driver_params import DRIVER_PARAMS, safety_settings
 from kite_winch_driver.nodes.driver_messages import JointStates, battery_msg, safety_report, sensors_msg
+from kite_winch_driver.nodes.field_services import FieldServices
 from kite_winch_driver.safety import FAULT_NAMES, Outputs, Readings
+
+
+def wire_bounds(limits, reversed_: bool):
+    """A channel's widest pulse range as the board must allow it (mirrored about 1500 us when reversed)."""
+    lo, hi = limits.bounds(overdrive=True)
+    return (3000.0 - hi, 3000.0 - lo) if reversed_ else (lo, hi)
 
 # Commands: keep only the newest; best effort matches reliable and best-effort publishers alike.
 COMMAND_QOS = QoSProfile(depth=1, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -74,6 +82,7 @@ class WinchDriver(LifecycleNode):
         self.create_subscription(WinchCommand, '/winch/command', self._on_command, COMMAND_QOS)
         self.create_service(EStop, '~/estop', self._on_estop)
         self.diagnostics = Diagnostics(self, self._report, hardware_id='winch')
+        self.field = FieldServices(self)
         # a trip seen on a backend thread (Phidget events) is written by the executor, woken at once
         self._spin_thread: Optional[int] = None
         self._urgent_gc = self.create_guard_condition(self._on_urgent)
@@ -96,8 +105,8 @@ class WinchDriver(LifecycleNode):
         settings, notes = safety_settings(values)
         for note in notes:
             self.get_logger().warning(note)
-        values['main_limits'] = settings.main_limits.bounds(overdrive=True)
-        values['storage_limits'] = settings.storage_limits.bounds(overdrive=True)
+        values['main_limits'] = wire_bounds(settings.main_limits, settings.polarity.main_servo_reversed)
+        values['storage_limits'] = wire_bounds(settings.storage_limits, settings.polarity.storage_servo_reversed)
         log = self.get_logger()
         try:
             backend = load_backend(values['backend'])()
@@ -111,6 +120,7 @@ class WinchDriver(LifecycleNode):
             self.diagnostics.publish_now()
             return TransitionCallbackReturn.FAILURE
         self.core, self.backend_error = core, ''
+        self.field.on_configured(core)
         if self._estop_pending:
             core.estop(self._estop_pending)
         # the watchdog timer is reset by every command: it fires only when commands stop (no polling)
@@ -126,12 +136,15 @@ class WinchDriver(LifecycleNode):
         except BackendError as exc:
             self.backend_error = f'activate failed: {exc}'
             self.get_logger().error(self.backend_error)
+            self.diagnostics.publish_now()
             return TransitionCallbackReturn.FAILURE
+        self.backend_error = ''
         self.get_logger().info('active: outputs engaged at neutral, waiting for a WinchCommand with arm=true')
         return super().on_activate(state)
 
     def on_deactivate(self, state: State) -> TransitionCallbackReturn:
         self.core.deactivate()
+        self.field.save('driver deactivated')
         return super().on_deactivate(state)
 
     def on_cleanup(self, state: State) -> TransitionCallbackReturn:
@@ -144,6 +157,7 @@ class WinchDriver(LifecycleNode):
 
     def before_exit(self) -> None:
         self._close()
+        self.field.close()
 
     def _close(self) -> None:
         for timer in self._device_timers:
@@ -151,8 +165,11 @@ class WinchDriver(LifecycleNode):
         self._device_timers = []
         self._watchdog_timer = None
         if self.core is not None:
+            self.core.end_jog('jog aborted: the driver is closing')
+            self.core.watchdog.stop()
             self.core.safety.deactivate()
             self.core.backend.close()
+            self.field.on_closed()
             self.core = None
 
     def _on_params(self, changed) -> None:
@@ -160,11 +177,11 @@ class WinchDriver(LifecycleNode):
             settings, notes = safety_settings(self.params.values)
             for note in notes:
                 self.get_logger().warning(note)
-            with self.core.lock:
-                self.core.safety.update_settings(settings)
+            self.core.update_settings(settings)
             if self._watchdog_timer is not None:
                 self._watchdog_timer.timer_period_ns = int((settings.watchdog_timeout_s + WATCHDOG_MARGIN_S) * 1e9)
                 self._watchdog_timer.reset()
+        self.field.after_change()
 
     # ---- inputs ---------------------------------------------------------------------------
     def _on_command(self, msg: WinchCommand) -> None:
@@ -247,7 +264,12 @@ class WinchDriver(LifecycleNode):
     def _publish_sensors(self, r: Readings, out: Outputs) -> None:
         self._last_sensor_pub = time.monotonic()
         faults = self.core.safety.faults if self.core is not None else out.faults
-        self.sensors_pub.publish(sensors_msg(r, out, faults, self.params['winch.counts_per_rev'], self._stamp()))
+        core = self.core
+        wire = (wire_pulses(core.safety.settings, out.main_pulse_us, out.storage_pulse_us) if core is not None
+                else (out.main_pulse_us, out.storage_pulse_us))
+        unverified = core is not None and core.reference.unverified
+        self.sensors_pub.publish(sensors_msg(r, out, faults, self.params['winch.counts_per_rev'], self._stamp(),
+                                             wire, unverified))
 
     def _publish_joint(self, r: Readings) -> None:
         self.joint_pub.publish(self._joints.msg(r, self.params['joint_name'], self.params['winch.counts_per_rev'],
@@ -258,6 +280,10 @@ class WinchDriver(LifecycleNode):
             self.battery_pub.publish(battery_msg(self.core.safety.readings.battery_v, self.params['battery_min_v'],
                                                  self._stamp()))
 
+    def reset_joint_speed(self) -> None:
+        """The count jumped (a new cable-length reference): no speed from the difference across it."""
+        self._joints = JointStates()
+
     def _stamp(self):
         return self.get_clock().now().to_msg()
 
@@ -267,8 +293,10 @@ class WinchDriver(LifecycleNode):
                   'estop_neutral_ms': f'{self.estop_neutral_ms:.2f}'}
         if self.core is None:
             level = ERROR if self.backend_error else WARN
-            return level, self.backend_error or f'{state}: no devices open', values
-        return safety_report(self.core.safety, values)
+            return self.field.report(level, self.backend_error or f'{state}: no devices open', values)
+        if self.backend_error and state != 'active':
+            return self.field.report(ERROR, self.backend_error, values)
+        return self.field.report(*safety_report(self.core.safety, values))
 
 
 def main(args=None) -> int:

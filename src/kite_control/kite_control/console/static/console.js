@@ -10,12 +10,12 @@
   const K = window.kiteConsole = { frames: 0, lastFrame: null, hello: null, results: [], connected: false };
 
   // ---- connection -------------------------------------------------------------------------
-  const token = new URLSearchParams(location.search).get('token');
+  // a network console's token is an HttpOnly cookie by now (the server moved it out of the URL): the
+  // WebSocket handshake carries it like any other request of this page
   let ws = null, nextId = 1;
   const pending = {};
   function connect() {
-    const url = (location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + '/ws' +
-      (token ? '?token=' + encodeURIComponent(token) : '');
+    const url = (location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + '/ws';
     ws = new WebSocket(url);
     ws.onopen = () => { K.connected = true; setConn(true); };
     ws.onclose = () => { K.connected = false; setConn(false); setTimeout(connect, 1000); };
@@ -97,28 +97,44 @@
     r.textContent = text;
     r.className = accepted === true ? 'accepted' : accepted === false ? 'refused' : '';
   }
+  // Release, LAUNCH, re-arm and leaving STOP are confirmed by the server (console/confirm.py): the first
+  // press is answered with a nonce and a prompt and arms the button; a second press before the nonce
+  // expires sends it back. Only one button is armed at a time.
+  const armed = new Map();   // button -> { nonce, timer, text }
+  function disarm(btn) {
+    const a = armed.get(btn);
+    if (!a) return;
+    clearTimeout(a.timer); armed.delete(btn);
+    btn.classList.remove('confirm'); btn.textContent = a.text;
+  }
+  function sendConfirmed(btn, obj, label, armedText, onDone) {
+    const a = armed.get(btn);
+    if (a) obj.nonce = a.nonce;
+    Array.from(armed.keys()).forEach(disarm);
+    btn.classList.add('pending');
+    send(obj, (m) => {
+      btn.classList.remove('pending');
+      if (!m.accepted && m.confirm) {
+        const text = btn.textContent, ttl = m.confirm.ttl_s;
+        btn.classList.add('confirm'); if (armedText) btn.textContent = armedText;
+        armed.set(btn, { nonce: m.confirm.nonce, text: text, timer: setTimeout(() => disarm(btn), Math.max(0.5, ttl - 0.5) * 1000) });
+        showReason(null, m.confirm.prompt + ' Press ' + label + ' again within ' + Math.floor(ttl - 0.5) + ' s.');
+        return;
+      }
+      onDone(m);
+    });
+  }
   document.querySelectorAll('.mode').forEach((btn) => {
     btn.addEventListener('click', () => {
-      const mode = Number(btn.dataset.mode);
-      btn.classList.add('pending');
-      send({ cmd: 'set_mode', mode: mode }, (m) => {
-        btn.classList.remove('pending');
-        showReason(m.accepted, (m.accepted ? btn.textContent + ': ' : btn.textContent + ' refused: ') + m.message);
-      });
+      const mode = Number(btn.dataset.mode), label = btn.textContent;
+      sendConfirmed(btn, { cmd: 'set_mode', mode: mode }, label, null, (m) =>
+        showReason(m.accepted, (m.accepted ? label + ': ' : label + ' refused: ') + m.message));
     });
   });
-  $('rearm').addEventListener('click', () => send({ cmd: 'rearm' }, (m) => showReason(m.accepted, 'Re-arm: ' + m.message)));
-  let releaseArmed = null;
-  $('release').addEventListener('click', () => {
-    const b = $('release');
-    if (!releaseArmed) {   // two presses within 3 s: a release cannot be undone
-      b.classList.add('confirm'); b.textContent = 'Press again to release';
-      releaseArmed = setTimeout(() => { releaseArmed = null; b.classList.remove('confirm'); b.textContent = 'Release cable'; }, 3000);
-      return;
-    }
-    clearTimeout(releaseArmed); releaseArmed = null; b.classList.remove('confirm'); b.textContent = 'Release cable';
-    send({ cmd: 'release_cable' }, (m) => showReason(m.accepted, 'Release cable: ' + m.message));
-  });
+  $('rearm').addEventListener('click', () => sendConfirmed($('rearm'), { cmd: 'rearm' }, 'Re-arm', 'Press again to re-arm',
+    (m) => showReason(m.accepted, 'Re-arm: ' + m.message)));
+  $('release').addEventListener('click', () => sendConfirmed($('release'), { cmd: 'release_cable' }, 'Release cable',
+    'Press again to release', (m) => showReason(m.accepted, 'Release cable: ' + m.message)));
   $('rec-start').addEventListener('click', () => send({ cmd: 'record', on: true }, (m) => showReason(m.accepted, 'Record start: ' + m.message)));
   $('rec-stop').addEventListener('click', () => send({ cmd: 'record', on: false }, (m) => showReason(m.accepted, 'Record stop: ' + m.message)));
 
@@ -191,8 +207,10 @@
     renderParams(m.params || []);
   }
 
+  K.send = send;                  // field.js: the field day's panel (checklist, cable length)
   function onFrame(f) {
     K.frames++; K.lastFrame = f; K.lastFrameAt = performance.now();
+    if (K.onFrame) K.onFrame(f);
     if (f.seq !== undefined && ws && ws.readyState === 1) ws.send('{"ack":' + f.seq + '}');   // flow control
     applyFlags(f);
     const t = f.t;
