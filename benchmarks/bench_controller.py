@@ -4,8 +4,8 @@ limit on (600 s).
 
 Then the full graph as processes (sim, driver, estimator, controller) at control_rate_hz 50 and 100:
 the controller's own sensor-to-command latency (p50, p99: command time minus the sensor stamp of the
-/winch/state it used, so it includes the wait for the next control tick) and its achieved rate,
-read from its /diagnostics.
+/winch/state it used) and its achieved rate, read from its /diagnostics, and the same path on the wire as
+an outside subscriber sees it (benchmarks/latency_probe.py: receive time minus WinchCommand.source_stamp).
 
 Writes docs/benchmarks/controller.json (Table 6.4 is benchmarks/bench_table64.py).
 Run from the repo root with env.sh sourced:
@@ -19,6 +19,8 @@ import argparse
 import json
 import os
 import platform
+import subprocess
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 
@@ -46,7 +48,6 @@ def _one(job):
 
 def latency(rate_hz: float, seconds: float = 20.0) -> dict:
     """Full graph for `seconds`; the controller's diagnostics values at the end."""
-    import sys
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'tests'))
     os.environ.setdefault('ROS_DOMAIN_ID', str(10 + os.getpid() % 90))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
@@ -75,7 +76,10 @@ def latency(rate_hz: float, seconds: float = 20.0) -> dict:
     try:
         w.subscribe(DiagnosticArray, '/diagnostics')
         w.wait_for_node('controller', 60.0)
-        time.sleep(seconds)          # a measurement window, not a synchronisation
+        probe = subprocess.run([sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                                             'latency_probe.py'), '--seconds', str(seconds)],
+                               capture_output=True, text=True, timeout=seconds + 60.0)
+        wire = json.loads(probe.stdout.strip().splitlines()[-1]) if probe.stdout.strip() else {'probe': probe.stderr}
         found = w.wait_for_message('/diagnostics', 10.0, where=lambda m: any(
             st.name.endswith('controller') and any(kv.key == 'latency_p99_ms' for kv in st.values)
             for st in m.status))
@@ -85,7 +89,8 @@ def latency(rate_hz: float, seconds: float = 20.0) -> dict:
         vals = {kv.key: kv.value for kv in st.values}
         return {'control_rate_hz_set': rate_hz, 'window_s': seconds,
                 'latency_p50_ms': float(vals['latency_p50_ms']), 'latency_p99_ms': float(vals['latency_p99_ms']),
-                'control_rate_hz_achieved': float(vals.get('control_rate_hz', 'nan')), 'mode': vals.get('mode')}
+                'control_rate_hz_achieved': float(vals.get('control_rate_hz', 'nan')), 'mode': vals.get('mode'),
+                'wire': wire, 'load_average': os.getloadavg(), 'controller_status': st.message}
     finally:
         w.close()
         for p in reversed(procs):

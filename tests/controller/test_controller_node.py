@@ -22,12 +22,16 @@ def graph():
     state_pub = w.node.create_publisher(WinchState, '/winch/state', 10)
     glider_pub = w.node.create_publisher(GliderState, '/glider/state', 10)
 
+    fed = set()
+
     def feed():
         s = WinchState(cable_length_m=inputs['length'], cable_speed_mps=inputs['speed'], tension_n=60.0,
                        motor_speed_radps=163.3 * inputs['speed'], battery_voltage_v=24.0, valid=True)
+        s.header.stamp = w.node.get_clock().now().to_msg()     # the sensor stamp the estimator copies
+        fed.add((s.header.stamp.sec, s.header.stamp.nanosec))
         state_pub.publish(s)
         glider_pub.publish(GliderState(link_ok=True, relative_altitude_m=inputs['alt'], airspeed_mps=24.0))
-    w.inputs, w.feed = inputs, feed
+    w.inputs, w.feed, w.fed = inputs, feed, fed
     try:
         assert w.wait_for_node('controller', 30.0), proc.output()
         yield w, proc
@@ -83,6 +87,22 @@ def test_set_mode_refused_then_accepted_and_status_published(graph):
     finally:
         if timer is not None:
             w.node.destroy_timer(timer)
+
+
+def test_each_command_carries_the_sensor_stamp_of_the_state_it_was_computed_from(graph):
+    w, proc = graph
+    timer = w.node.create_timer(0.008, w.feed)        # the driver's 125 Hz readings
+    try:
+        def stamped():
+            return [m for m in list(w.messages['/winch/command'])
+                    if m.source_stamp.sec or m.source_stamp.nanosec]
+        assert w.wait_for(lambda: len(stamped()) >= 50, 20.0), proc.output()
+        for m in stamped():
+            src = (m.source_stamp.sec, m.source_stamp.nanosec)
+            assert src in w.fed
+            assert (m.header.stamp.sec, m.header.stamp.nanosec) >= src      # computed after its reading
+    finally:
+        w.node.destroy_timer(timer)
 
 
 def test_parameters_refused_with_reason_and_changed_at_run_time(graph):

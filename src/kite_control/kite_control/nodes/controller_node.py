@@ -24,6 +24,8 @@ from kite_common.params import ParamSpec
 from kite_common.qos import LATCHED, STREAM
 from kite_common.realtime import realtime_spec, request_realtime
 from kite_control.control import phases as P
+from kite_control.control import schedule as gain_schedule
+from kite_control.control.control_clock import ControlClock
 from kite_control.control.glider import GliderInfo
 from kite_control.control.settings import ControllerSettings, param_specs
 from kite_control.estimation.base import StateEstimate
@@ -50,6 +52,8 @@ NODE_SPECS = [
     ParamSpec('timing_window_s', 20.0, 'the latency and control-rate figures on /diagnostics cover this last '
               'stretch of time, s', 1.0, 600.0),
     ParamSpec('status_rate_hz', 10.0, 'rate of /controller/status and /glider/pitch_setpoint, Hz', 5.0, 100.0),
+    ParamSpec('gain_schedule_file', '', "a gain schedule (kite tune's schedule.yaml): its set-points at the wind "
+              'estimate replace these parameters at each phase change; empty: none (docs/sweep.md)'),
     realtime_spec(20),
 ]
 # Any reliability on the publisher side matches a best-effort subscriber.
@@ -67,8 +71,11 @@ class ControllerNode(Node):
         settings = ControllerSettings().with_values({s.name: self.params[s.name] for s in param_specs()}) \
             if not self._relation_problem({}) else ControllerSettings()
         self.pm = P.PhaseMachine(settings)
+        self.schedule = self._load_schedule(settings)
         self._state: Optional[StateEstimate] = None
         self._state_stamp_s: Optional[float] = None
+        self._state_stamp = None         # the WinchSensors stamp the state carries (WinchCommand.source_stamp)
+        self._tick_clock = ControlClock(settings.control_rate_hz)
         self._latency_s: deque = deque(maxlen=60000)   # (command time, command time - sensor stamp of its state)
         self._cmd_times: deque = deque(maxlen=60000)
         self._glider: Optional[GliderInfo] = None
@@ -89,7 +96,7 @@ class ControllerNode(Node):
         self.status_pub = self.create_publisher(ControllerStatus, '/controller/status', STREAM)
         self.create_service(SetMode, '/controller/set_mode', self._on_set_mode)
         self.diagnostics = Diagnostics(self, self._report)
-        self._control_timer = self.create_timer(1.0 / settings.control_rate_hz, self._step)
+        self._control_timer = self.create_timer(1.0 / settings.control_rate_hz, self._on_timer)
         self._status_timer = self.create_timer(1.0 / self.params['status_rate_hz'], self._publish_status)
         self.get_logger().info(f'controller up: {settings.control_rate_hz:g} Hz, start_mode '
                                f'{self.params["start_mode"]}')
@@ -118,17 +125,31 @@ class ControllerNode(Node):
         old_rate = self.pm.settings.control_rate_hz
         values = {s.name: self.params.values[s.name] for s in param_specs()}
         self.pm.set_settings(ControllerSettings().with_values(values))
+        if 'gain_schedule_file' in changed:
+            self.schedule = self._load_schedule(self.pm.settings)
+        elif self.schedule is not None:
+            self.schedule.set_base(self.pm, self.pm.settings)
         if 'start_mode' in changed:
             self._started = changed['start_mode'] == 'stop'
         if self.pm.settings.control_rate_hz != old_rate:
             self._control_timer.cancel()
             self.destroy_timer(self._control_timer)
-            self._control_timer = self.create_timer(1.0 / self.pm.settings.control_rate_hz, self._step)
+            self._tick_clock = ControlClock(self.pm.settings.control_rate_hz)
+            self._control_timer = self.create_timer(1.0 / self.pm.settings.control_rate_hz, self._on_timer)
         if 'status_rate_hz' in changed:
             self._status_timer.cancel()
             self.destroy_timer(self._status_timer)
             self._status_timer = self.create_timer(1.0 / changed['status_rate_hz'], self._publish_status)
         self.get_logger().info(f'set-points changed: {changed}')
+
+    def _load_schedule(self, base: ControllerSettings) -> Optional[gain_schedule.ScheduleFollower]:
+        path = self.params['gain_schedule_file']
+        if not path:
+            return None
+        follower = gain_schedule.ScheduleFollower(gain_schedule.load(path), base)   # a bad file stops the node
+        self.get_logger().info(f'gain schedule {path}: {", ".join(follower.schedule.names)} at '
+                               f'{", ".join(f"{w:g}" for w in follower.schedule.winds_mps)} m/s')
+        return follower
 
     # ----- inputs -------------------------------------------------------------------------------
     def _now(self) -> float:
@@ -138,6 +159,13 @@ class ControllerNode(Node):
         # staleness is judged on arrival time in our clock, not on the sensor stamp
         self._state = StateEstimate(t_s=self._now(), **{n: getattr(msg, n) for n in STATE_FIELDS})
         self._state_stamp_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        self._state_stamp = msg.header.stamp
+        if self._tick_clock.on_estimate(self._state.t_s):     # the estimate that completes a period: act on it now
+            self._step()
+
+    def _on_timer(self) -> None:
+        if self._tick_clock.on_timer(self._now()):            # no estimates: the stale reaction still runs
+            self._step()
 
     def _on_glider(self, msg: GliderState) -> None:
         link = msg.link_ok and (self._link is None or self._link.connected)
@@ -157,7 +185,7 @@ class ControllerNode(Node):
         v = self.pm.on_raw_reading(self._now(), msg.main_current_a, msg.main_applied_voltage_v)
         if v is not None and self._last_cmd is not None:
             self.guard_commands += 1
-            self._publish(v, self._last_cmd.storage_voltage_v, self._last_cmd.arm)
+            self._publish(v, self._last_cmd.storage_voltage_v, self._last_cmd.arm, msg.header.stamp)
 
     # ----- control ------------------------------------------------------------------------------
     def _ctx(self) -> P.Context:
@@ -188,6 +216,8 @@ class ControllerNode(Node):
             self._autostart(ctx)
         before = self.pm.mode
         d = self.pm.update(ctx.t_s, ctx.state, ctx.glider, ctx.driver_faults)
+        if self.schedule is not None and self.schedule.update(self.pm):
+            self.get_logger().info(f'gain schedule at {self.schedule.wind_mps:.1f} m/s: {self.schedule.applied}')
         if self.pm.mode != before:
             if self.pm.mode == P.MODE_FAULT:
                 self.get_logger().warning(self.pm.reason)
@@ -199,7 +229,8 @@ class ControllerNode(Node):
         # drives neutral under a controller that believes it is cycling); never after an e-stop
         relatch = bool(self._faults & P.DRIVER_SELF_CLEARING) and not (self._faults & ~P.DRIVER_SELF_CLEARING) \
             and self.pm.mode not in (P.MODE_STOP, P.MODE_FAULT)
-        t_cmd = self._publish(d.main_voltage_v, d.storage_voltage_v, self.pm.arm_wanted(ctx.t_s) or relatch)
+        t_cmd = self._publish(d.main_voltage_v, d.storage_voltage_v, self.pm.arm_wanted(ctx.t_s) or relatch,
+                              self._state_stamp)
         self._cmd_times.append(t_cmd)
         fresh = ctx.state is not None and t_cmd - ctx.state.t_s < self.pm.settings.reactions.estimate_timeout_s
         if self._state_stamp_s and fresh:
@@ -211,10 +242,12 @@ class ControllerNode(Node):
         while self._latency_s and self._latency_s[0][0] < since:
             self._latency_s.popleft()
 
-    def _publish(self, main_v: float, storage_v: float, arm: bool) -> float:
+    def _publish(self, main_v: float, storage_v: float, arm: bool, source=None) -> float:
         self._seq += 1
         cmd = WinchCommand(main_voltage_v=float(main_v), storage_voltage_v=float(storage_v), sequence=self._seq,
                            arm=bool(arm))
+        if source is not None:
+            cmd.source_stamp = source
         now = self.get_clock().now()
         cmd.header.stamp = now.to_msg()
         self.cmd_pub.publish(cmd)
