@@ -53,23 +53,24 @@ def latency(rate_hz: float, seconds: float = 20.0) -> dict:
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     from diagnostic_msgs.msg import DiagnosticArray
 
-    from helpers.procs import start_node
+    from helpers.procs import free_udp_port, start_node
     from helpers.ros import Watcher
     # the 5-cycle full-graph test's winch (tests/controller/test_full_graph.py): thesis-6.4c at gear 2, no storage
-    # drum, a 95-115 m relay at the thesis's default set-points; without the bridge (require_autopilot false).
+    # drum, a 95-115 m relay at the thesis's default set-points; with the bridge, so the glider flies AUTO's pitch
+    # set-points (without it the autopilot holds its start pitch through the reel-in and the turn trips 29 A).
     # With the node defaults (gear 3.43, storage 4 A) the thesis scenarios trip the driver within seconds
     # (storage overspeed: they have no drum) and the figures would be FAULT's.
-    gear = '2.0'
+    gear, port = '2.0', free_udp_port()
+    # from 80 m, as the test: the held start at 100 m meets the first turn at 4.2 m/s and snaps past the 29 A trip
     procs = [start_node('kite_sim', 'sim', '-p', 'scenario:=thesis-6.4c', '-p', 'start_airborne:=true',
-                        '-p', 'mavlink_url:=udpout:127.0.0.1:14998'),
+                        '-p', "set:=['glider.airborne_length_m=80']", '-p', f'mavlink_url:=udpout:127.0.0.1:{port}'),
              start_node('kite_winch_driver', 'winch_driver', '-p', 'backend:=sim'),
              start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', f'winch.gear_ratio:={gear}'),
-             start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p',
-                        'reactions.require_autopilot:=false',
-                        '-p', f'control_rate_hz:={rate_hz}', '-p', f'winch.gear_ratio:={gear}', '-p',
-                        'cycle.cable_min_m:=95.0',
-                        '-p', 'cycle.cable_max_m:=115.0', '-p', 'cycle.deploy_current_a:=20.0', '-p',
-                        'cycle.retrieve_current_a:=5.0',
+             start_node('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{port}'),
+             start_node('kite_control', 'controller', '-p', 'start_mode:=auto',
+                        '-p', f'control_rate_hz:={rate_hz}', '-p', f'winch.gear_ratio:={gear}',
+                        '-p', 'cycle.cable_min_m:=95.0', '-p', 'cycle.cable_max_m:=115.0',
+                        '-p', 'cycle.deploy_current_a:=20.0', '-p', 'cycle.retrieve_current_a:=5.0',
                         '-p', 'cycle.pitch_deploy_rad:=0.349', '-p', 'cycle.pitch_retrieve_rad:=0.01745',
                         '-p', 'cycle.storage_current_a:=0.0')]
     w = Watcher('bench_controller')
