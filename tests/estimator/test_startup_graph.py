@@ -10,7 +10,13 @@ import pytest
 
 from kite_control.estimation.energy import MECH_POWER_BOUND_W
 
-WATCH_S = 4.0      # after the first /winch/state: the start-up transient the issue saw lasted 0.3 s
+WATCH_S = 4.0      # after the first valid /winch/state: the start-up transient the issue saw lasted 0.3 s
+VALID_DEADLINE_S = 60.0   # a loaded machine: the deadline for convergence, not a figure
+
+
+def _any_valid(w) -> bool:
+    with w._lock:
+        return any(m.valid for m in w.messages['/winch/state'])
 
 
 def _one_startup(index: int):
@@ -35,6 +41,8 @@ def _one_startup(index: int):
         # a loaded 2-core machine starts five rclpy processes slowly: the deadline is for the start, not a figure
         assert w.wait_for(lambda: w.count('/winch/state') > 0, 90), '\n'.join(
             f'--- {p.name} (alive {p.alive()}):\n{p.output()[-1500:]}' for p in procs)
+        # the Kalman is valid only once it has converged (convergence.py): a deadline for that, then the watch
+        assert w.wait_for(lambda: _any_valid(w), VALID_DEADLINE_S), 'the estimate never became valid'
         first = time.monotonic()
         w.wait_for(lambda: time.monotonic() - first > WATCH_S, WATCH_S + 1)
         with w._lock:

@@ -57,8 +57,11 @@ class LimitSettings:         # limits.py: every demand, every mode
                                              'driver\'s heating model has 900 s)', 1.0, 7200.0)
     tension_margin_n: float = setting(5.0, 'tension margin above zero: below it the winch stops pulling, N',
                                       0.0, 500.0)
-    tension_max_n: float = setting(150.0, 'highest tension while flying, N (Table 7.5): the main current is capped '
-                                   'at the steady tension tension_cap_margin_n under it (0: no cap)', 0.0, 2000.0)
+    # off by default: at the chain gear the capped winch reels out faster, and a neutral (0 V) drive then brakes
+    # past the driver's 29 A (docs/controller.md, the tension cap)
+    tension_max_n: float = setting(0.0, 'highest tension while flying, N (Table 7.5: 150): the main current is '
+                                   'capped at the steady tension tension_cap_margin_n under it (0: no cap)',
+                                   0.0, 2000.0)
     tension_cap_margin_n: float = setting(25.0, 'the current cap leaves this much of tension_max_n for the transients '
                                           '(the envelope trims the pitch against those), N', 0.0, 500.0)
     main_voltage_max_v: float = setting(24.0, 'main drive voltage limit (and never above the battery), V', 0.0, 48.0)
