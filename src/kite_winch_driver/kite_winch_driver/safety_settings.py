@@ -54,12 +54,12 @@ class JogSettings:
     # a gain from a 1.4 A hold: the mean of 10 s of 0.25 A-rms readings is within 0.5 % (1 sigma)
     max_duration_s: float = setting(10.0, 'longest jog or calibration hold', 0.1, 30.0)
     # 5 rad/s of the motor is 3 cm/s of cable (k = 163 rad/m)
-    still_speed_radps: float = setting(
-        5.0, 'main motor slower than this counts as still (a jog and a length set need it)', 0.5, 100.0)
-    polarity_min_counts: int = setting(
-        40, 'a polarity check needs the encoder to move at least this many counts', 1, 100000)
-    polarity_min_current_a: float = setting(
-        0.3, 'a polarity check needs the mean current to move at least this far from its neutral value', 0.05, 10.0)
+    still_speed_radps: float = setting(5.0, 'main motor slower than this counts as still (a jog and a length set '
+                                       'need it)', 0.5, 100.0)
+    polarity_min_counts: int = setting(40, 'a polarity check needs the encoder to move at least this many counts',
+                                       1, 100000)
+    polarity_min_current_a: float = setting(0.3, 'a polarity check needs the mean current to move at least this '
+                                            'far from its neutral value', 0.05, 10.0)
 
 
 @dataclass(frozen=True)
