@@ -107,18 +107,30 @@ def test_set_cable_length_moves_the_state_at_once_and_a_restarted_driver_resumes
         assert got is not None, [m.cable_length_m for m in w.messages['/winch/state'][-5:]]
         print(f'set_cable_length 50 m: /winch/state at {got.cable_length_m:.3f} m '
               f'{(stamp_to_s(got.header.stamp) - t_call) * 1000:.0f} ms after the call')
-        assert not w.last('/winch/sensors').cable_length_unverified
+        after_set = w.wait_for_message('/winch/sensors', 10.0, lambda m: stamp_to_s(m.header.stamp) >= t_call)
+        assert after_set is not None and not after_set.cable_length_unverified
         driver.signal(signal.SIGKILL)                  # the driver dies (the store was written by its thread)
         driver.wait(5.0)
+        import json
+        with open(store, encoding='utf-8') as f:
+            rec = json.load(f)
+        stored_m = rec['length_m']                    # the glider keeps pulling while no driver runs: the truth drifts
+        counts_per_m = rec['gear_ratio'] / rec['capstan_radius_m'] * rec['counts_per_rev'] / (2.0 * 3.141592653589793)
+        assert abs(stored_m - 50.0) < 2.0, stored_m
         t_restart = time.time()
         driver = start_node('kite_winch_driver', 'winch_driver', '-p', f'cable.store_path:={store}')
         procs.append(driver)
         back = w.wait_for_message('/winch/sensors', 60.0, lambda m: stamp_to_s(m.header.stamp) >= t_restart
-                                  and m.cable_length_unverified)
+                                  and m.cable_length_unverified and m.encoder_events > 0)
         assert back is not None, driver.output()[-2000:]
+        assert abs(back.encoder_count / counts_per_m - stored_m) < 0.5, (back.encoder_count, stored_m)  # not reset
         resumed = w.wait_for_message('/winch/state', 10.0, lambda m: stamp_to_s(m.header.stamp) >= t_restart + 0.5
-                                     and abs(m.cable_length_m - 50.0) < 0.05 and m.cable_length_unverified)
+                                     and m.cable_length_unverified)
         assert resumed is not None, [m.cable_length_m for m in w.messages['/winch/state'][-5:]]
+        t_state = stamp_to_s(resumed.header.stamp)
+        near = min(w.messages['/winch/sensors'], key=lambda m: abs(stamp_to_s(m.header.stamp) - t_state))
+        assert abs(stamp_to_s(near.header.stamp) - t_state) < 0.1, 'no reading near the state'
+        assert abs(resumed.cable_length_m - near.encoder_count / counts_per_m) < 0.05, resumed.cable_length_m
         assert 'cable length restored from' in driver.output() and 'UNVERIFIED' in driver.output()
         assert w.wait_for(lambda: driver_status(w, lambda s: any(kv.key == 'cable_length_unverified' and kv.value ==
                                                                  'True' for kv in s.values)) is not None, 10.0)
