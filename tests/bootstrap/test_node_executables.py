@@ -11,6 +11,7 @@ from helpers.procs import Proc, wait_for
 from helpers.ros import Watcher
 
 pytestmark = pytest.mark.integration
+FASTDDS_LEASE_S = 20.0     # rmw_fastrtps_cpp's participant lease duration (Fast DDS default)
 
 # Every node of the design card, by package; `kite` (the CLI) is installed beside them but is no node.
 NODES = [('kite_sim', 'sim'), ('kite_winch_driver', 'winch_driver'), ('kite_control', 'estimator'),
@@ -54,4 +55,7 @@ def test_node_starts_and_stops_on_sigint(watcher, package, exe):
         finally:
             if proc.alive():
                 proc.stop(1)
-    assert wait_for(lambda: name not in [n for n, _ in watcher.node.get_node_names_and_namespaces()], 10)
+    # Its goodbye (Fast DDS's participant removal, best effort) can be lost on a loaded machine: then the node
+    # leaves the graph when its lease runs out (Fast DDS default 20 s), not before.
+    assert wait_for(lambda: name not in [n for n, _ in watcher.node.get_node_names_and_namespaces()],
+                    FASTDDS_LEASE_S + 10), f'{exe} still on the graph {FASTDDS_LEASE_S + 10} s after it exited'
