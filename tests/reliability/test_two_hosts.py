@@ -126,11 +126,14 @@ def test_two_hosts_cycle_cut_alarm_and_rearm(hosts):
         diag_alarm = wait(lambda: laptop.first(lambda e: e['topic'] == 'diag' and e['level'] >= 2
                                                and 'controller' in e['name'], t_cut), 20)
         assert diag_alarm, logs()
-        # restore; the operator re-arms: STOP, then AUTO (retried until accepted: discovery and fresh state)
+        # restore; the operator re-arms as the console's Re-arm does: STOP, the driver's re-arm, then AUTO (retried
+        # until accepted: discovery and fresh state). The driver's re-arm matters when the cut came in a fast
+        # reel-out: the watchdog's neutral (0 V) then brakes the drum past the 29 A peak and the trip latches.
         t_up = time.monotonic()
         ip('-n', ns['winch'], 'link', 'set', dev['winch'], 'up')
         ok, out = call('set_mode', CS.MODE_STOP)
         assert ok, out
+        assert wait(lambda: call('estop', 1)[0], 60), logs()
         reply = wait(lambda: (r := call('set_mode', CS.MODE_AUTO)) and r[0] and r, 120)
         assert reply, (call('set_mode', CS.MODE_AUTO), logs())
         t_rearm = time.monotonic()
@@ -138,7 +141,7 @@ def test_two_hosts_cycle_cut_alarm_and_rearm(hosts):
         assert again, logs()
         crashed = winch.first(lambda e: e['topic'] == 'truth' and e['events'] & 4, t_auto)
         record('two hosts: link cut mid-cycle', reaction='winch: driver watchdog neutral; laptop: controller FAULT '
-               f'({alarm["reason"]}); operator STOP+AUTO after restore',
+               f'({alarm["reason"]}); operator STOP, re-arm, AUTO after restore',
                cut_to_neutral_ms=round(within('link cut -> neutral', (neutral['mono'] - t_cut) * 1e3), 1),
                cut_to_laptop_fault_ms=round(within('link cut -> laptop FAULT', (alarm['mono'] - t_cut) * 1e3), 1),
                restore_to_rearmed_s=round(t_rearm - t_up, 1),
