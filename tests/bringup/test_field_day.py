@@ -240,8 +240,14 @@ def test_the_field_day_on_the_simulator(tmp_path):
     cmds = doc_commands()
     try:
         day.run(cmds[0])                                                    # kite up --profile field
-        p = day.run(cmds[1])                                                # a first look: the zeros show
+        # a first look "without moving anything": the operator holds the capstan. The sim's glider on a ground
+        # start lifts off at neutral in the baseline wind, and its braking current then hides the 0.8 A offset
+        # (a fresh clone measured +0.32 A with the capstan turning 1573 counts/s).
+        jam(w, True)
+        p = day.run(cmds[1])                                                # the zeros show
+        jam(w, False)
         assert 'devices                     PASS' in p.stdout and re.search(r'main current at neutral\s+FAIL', p.stdout)
+        assert re.search(r'winch still at neutral\s+PASS', p.stdout), p.stdout
         refused = console_command(day.console_port, {'cmd': 'set_mode', 'mode': 1})
         assert not refused['accepted'] and 'pre-flight checklist FAILs' in refused['message'], refused
         text = drive_calibrate(day, cmds[2])                                # kite calibrate
