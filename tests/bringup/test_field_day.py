@@ -247,7 +247,7 @@ def test_the_field_day_on_the_simulator(tmp_path):
         p = day.run(cmds[1])                                                # the zeros show
         jam(w, False)
         assert 'devices                     PASS' in p.stdout and re.search(r'main current at neutral\s+FAIL', p.stdout)
-        assert re.search(r'winch still at neutral\s+PASS', p.stdout), p.stdout
+        assert 'winch still at neutral' not in p.stdout, p.stdout      # the check is listed only when it FAILs
         refused = console_command(day.console_port, {'cmd': 'set_mode', 'mode': 1})
         assert not refused['accepted'] and 'pre-flight checklist FAILs' in refused['message'], refused
         text = drive_calibrate(day, cmds[2])                                # kite calibrate
