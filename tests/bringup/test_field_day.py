@@ -33,6 +33,10 @@ DOC = os.path.join(ROOT, 'docs', 'field-day.md')
 PROFILES = os.path.join(ROOT, 'src', 'kite_control', 'config', 'profiles')
 ERRORS = ['sensors.main_current_offset_a=0.8', 'sensors.storage_current_offset_a=-0.5',
           'sensors.main_current_gain=1.03', 'sensors.storage_current_gain=1.03']
+# The set-up day is calm at the winch: the doc's checks want the tether unloaded ("nobody on the tether"). In the
+# baseline wind the sim's ground-start glider lifts off at neutral and pulls cable, and its braking current then
+# hides or fakes the offsets (two fresh clones failed so: +0.32 A with the capstan turning 1573 counts/s).
+CALM = ['wind.speed_mps=0.0']
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', 'driver'))
 
 
@@ -84,7 +88,7 @@ class Day:
         if 'identify-sim' not in args:
             extra += ['--console-port', str(self.console_port),
                       '--set', f'mavlink_bridge.fcu_url=udpin:127.0.0.1:{port}',
-                      '--set', f"sim.set=[{', '.join(ERRORS + list(extra_errors))}]",
+                      '--set', f"sim.set=[{', '.join(CALM + ERRORS + list(extra_errors))}]",
                       '--set', f"winch_driver.cable.store_path={self.tmp / 'cable.json'}",
                       '--set', f'console.preflight_report={self.report}', '--set', 'console.require_preflight=true']
         self.stop_graph()
@@ -240,12 +244,7 @@ def test_the_field_day_on_the_simulator(tmp_path):
     cmds = doc_commands()
     try:
         day.run(cmds[0])                                                    # kite up --profile field
-        # a first look "without moving anything": the operator holds the capstan. The sim's glider on a ground
-        # start lifts off at neutral in the baseline wind, and its braking current then hides the 0.8 A offset
-        # (a fresh clone measured +0.32 A with the capstan turning 1573 counts/s).
-        jam(w, True)
-        p = day.run(cmds[1])                                                # the zeros show
-        jam(w, False)
+        p = day.run(cmds[1])                                                # a first look: the zeros show
         assert 'devices                     PASS' in p.stdout and re.search(r'main current at neutral\s+FAIL', p.stdout)
         assert 'winch still at neutral' not in p.stdout, p.stdout      # the check is listed only when it FAILs
         refused = console_command(day.console_port, {'cmd': 'set_mode', 'mode': 1})
