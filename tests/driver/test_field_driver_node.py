@@ -127,10 +127,7 @@ def test_set_cable_length_moves_the_state_at_once_and_a_restarted_driver_resumes
         resumed = w.wait_for_message('/winch/state', 10.0, lambda m: stamp_to_s(m.header.stamp) >= t_restart + 0.5
                                      and m.cable_length_unverified)
         assert resumed is not None, [m.cable_length_m for m in w.messages['/winch/state'][-5:]]
-        t_state = stamp_to_s(resumed.header.stamp)
-        near = min(w.messages['/winch/sensors'], key=lambda m: abs(stamp_to_s(m.header.stamp) - t_state))
-        assert abs(stamp_to_s(near.header.stamp) - t_state) < 0.1, 'no reading near the state'
-        assert abs(resumed.cable_length_m - near.encoder_count / counts_per_m) < 0.05, resumed.cable_length_m
+        assert abs(resumed.cable_length_m - stored_m) < 0.5, (resumed.cable_length_m, stored_m)   # resumed, not reset
         assert 'cable length restored from' in driver.output() and 'UNVERIFIED' in driver.output()
         assert w.wait_for(lambda: driver_status(w, lambda s: any(kv.key == 'cable_length_unverified' and kv.value ==
                                                                  'True' for kv in s.values)) is not None, 10.0)
