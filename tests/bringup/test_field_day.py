@@ -33,9 +33,8 @@ DOC = os.path.join(ROOT, 'docs', 'field-day.md')
 PROFILES = os.path.join(ROOT, 'src', 'kite_control', 'config', 'profiles')
 ERRORS = ['sensors.main_current_offset_a=0.8', 'sensors.storage_current_offset_a=-0.5',
           'sensors.main_current_gain=1.03', 'sensors.storage_current_gain=1.03']
-# The set-up day is calm at the winch: the doc's checks want the tether unloaded ("nobody on the tether"). In the
-# baseline wind the sim's ground-start glider lifts off at neutral and pulls cable, and its braking current then
-# hides or fakes the offsets (two fresh clones failed so: +0.32 A with the capstan turning 1573 counts/s).
+# Calm at the winch, as the doc's "nobody on the tether" wants: in wind the ground-start glider lifts off at neutral
+# and its braking current hides the offsets (docs/reliability.md, fresh-clone runs).
 CALM = ['wind.speed_mps=0.0']
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', 'driver'))
 

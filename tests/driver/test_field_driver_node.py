@@ -19,6 +19,8 @@ from test_driver_integration import driver_status  # noqa: E402
 from kite_common.timeutil import stamp_to_s  # noqa: E402
 from kite_interfaces.msg import WinchSensors, WinchState  # noqa: E402
 from kite_interfaces.srv import SetCableLength  # noqa: E402
+from kite_winch_driver import cable_store  # noqa: E402
+from kite_winch_driver.cable_reference import counts_per_m  # noqa: E402
 
 from helpers.procs import start_node  # noqa: E402
 from helpers.ros import Watcher  # noqa: E402
@@ -111,11 +113,9 @@ def test_set_cable_length_moves_the_state_at_once_and_a_restarted_driver_resumes
         assert after_set is not None and not after_set.cable_length_unverified
         driver.signal(signal.SIGKILL)                  # the driver dies (the store was written by its thread)
         driver.wait(5.0)
-        import json
-        with open(store, encoding='utf-8') as f:
-            rec = json.load(f)
+        rec = cable_store.load(store)
         stored_m = rec['length_m']                    # the glider keeps pulling while no driver runs: the truth drifts
-        counts_per_m = rec['gear_ratio'] / rec['capstan_radius_m'] * rec['counts_per_rev'] / (2.0 * 3.141592653589793)
+        per_m = counts_per_m(rec['gear_ratio'], rec['capstan_radius_m'], rec['counts_per_rev'])
         assert abs(stored_m - 50.0) < 2.0, stored_m
         t_restart = time.time()
         driver = start_node('kite_winch_driver', 'winch_driver', '-p', f'cable.store_path:={store}')
@@ -123,7 +123,7 @@ def test_set_cable_length_moves_the_state_at_once_and_a_restarted_driver_resumes
         back = w.wait_for_message('/winch/sensors', 60.0, lambda m: stamp_to_s(m.header.stamp) >= t_restart
                                   and m.cable_length_unverified and m.encoder_events > 0)
         assert back is not None, driver.output()[-2000:]
-        assert abs(back.encoder_count / counts_per_m - stored_m) < 0.5, (back.encoder_count, stored_m)  # not reset
+        assert abs(back.encoder_count / per_m - stored_m) < 0.5, (back.encoder_count, stored_m)  # not reset
         resumed = w.wait_for_message('/winch/state', 10.0, lambda m: stamp_to_s(m.header.stamp) >= t_restart + 0.5
                                      and m.cable_length_unverified)
         assert resumed is not None, [m.cable_length_m for m in w.messages['/winch/state'][-5:]]
