@@ -1,39 +1,48 @@
-"""The standard main of every node: init, spin, and a clean exit 0 on SIGINT or SIGTERM."""
+"""The standard main of every node: init, spin, and a clean exit 0 on SIGINT or SIGTERM.
+
+Signals are ours, not rclpy's: rclpy's handler chains to Python's, whose KeyboardInterrupt can land in
+the middle of a callback (a recorder half-way through a chunk write, then finishing the file on top of
+it), and it wakes the events executor from inside the signal, which can deadlock with the executor
+it interrupted. A flag read between callbacks lets the running callback finish before before_exit()."""
 from __future__ import annotations
 
 import signal
 import sys
-import threading
 from typing import Callable, Optional
 
 import rclpy
-from rclpy.executors import Executor, ExternalShutdownException
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
-def run_node(factory: Callable[[], Node], args=None, executor: Optional[Callable[[], Executor]] = None) -> int:
-    """executor: a factory of the executor to spin with (default rclpy.spin's single-threaded one)."""
-    rclpy.init(args=args if args is not None else sys.argv)
+def run_node(factory: Callable[[], Node], args=None, executor: Optional[Callable[[], Executor]] = None,
+             after_start: Optional[Callable[[], None]] = None) -> int:
+    """executor: a factory of the executor to spin with (default rclpy's single-threaded one);
+    after_start: called once the node exists, before spinning."""
+    stop = []
+    rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, lambda *_: stop.append(True))
     node = None
     spinner = None
     try:
         node = factory()
-        if executor is None:
-            rclpy.spin(node)
-        else:
-            spinner = executor()
-            spinner.add_node(node)
-            spinner.spin()
+        if after_start is not None:
+            after_start()
+        spinner = (executor or SingleThreadedExecutor)()
+        spinner.add_node(node)
+        while not stop and rclpy.ok():
+            spinner.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception:
-        # A signal can shut the context down while spin is inside rcl; that is a clean stop too.
+        # the context shut down from elsewhere while spin was inside rcl is a clean stop too
         if rclpy.ok():
             raise
     finally:
-        # rclpy chains SIGINT to Python's handler: a second KeyboardInterrupt must not cut the clean-up
-        if threading.current_thread() is threading.main_thread():
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
         if node is not None:
             shutdown = getattr(node, 'before_exit', None)
             if shutdown:

@@ -7,22 +7,19 @@ offers /sim/inject_fault and /sim/reset. All physics is in kite_sim.plant; this 
 # No `from __future__ import annotations`: rclpy passes TimerInfo only to a parameter annotated with the class.
 import gc
 import math
-import signal
 import sys
 import time
 from typing import Optional
 
-import rclpy
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
 from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from rclpy.timer import TimerInfo
 from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
 from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
+from kite_common.main import run_node
 from kite_common.node_params import ParamTable
 from kite_common.params import ParamSpec
 from kite_common.qos import STREAM
@@ -322,31 +319,9 @@ class SimNode(Node):
 
 
 def main(args=None) -> int:
-    """kite_common.main.run_node, but spun by rclpy's events executor, cheaper and steadier under load
-    (docs/perf/sim_node.md). Same contract: exit 0 on SIGINT/SIGTERM, before_exit() first.
-
-    Signals are ours, not rclpy's: its handler wakes the events executor from inside the signal and
-    can deadlock with the executor it interrupted; a flag read between spin_once calls cannot."""
-    stop = []
-    rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.append(True))
-    node = None
-    try:
-        node = SimNode()
-        gc.freeze()  # start-up objects out of the collector's way: shorter pauses while stepping
-        executor = EventsExecutor()
-        executor.add_node(node)
-        while not stop and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.before_exit()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    """Spun by rclpy's events executor, cheaper and steadier under load (docs/perf/sim_node.md);
+    start-up objects are frozen out of the collector's way (shorter pauses while stepping)."""
+    return run_node(SimNode, args, executor=EventsExecutor, after_start=gc.freeze)
 
 
 if __name__ == '__main__':
