@@ -11,6 +11,10 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
+# services whose request can be sent twice with the effect of once (see Watcher.call)
+SAFE_TO_REPEAT = {'GetParameters', 'SetParameters', 'ListParameters', 'DescribeParameters', 'GetState'}
+RESEND_S = 4.0
+
 
 class Watcher:
     """Spins a node in a background thread; records messages per topic with their arrival time."""
@@ -75,14 +79,23 @@ class Watcher:
                              timeout_s)
 
     def call(self, srv_type, name: str, request, timeout_s: float = 5.0):
+        """Calls name and waits for the answer. A read or a parameter set (repeating it changes
+        nothing) is sent again every RESEND_S: wait_for_service says the client has discovered the
+        server, not that the server's response writer has matched the client's reader, and Fast DDS
+        drops a response it cannot deliver yet (on a loaded machine discovery lags by seconds)."""
         client = self.node.create_client(srv_type, name)
         try:
             if not client.wait_for_service(timeout_sec=timeout_s):
                 raise TimeoutError(f'service {name} not available within {timeout_s} s')
-            future = client.call_async(request)
-            if not self.wait_for(future.done, timeout_s):
-                raise TimeoutError(f'service {name} did not answer within {timeout_s} s')
-            return future.result()
+            resend_s = RESEND_S if srv_type.__name__ in SAFE_TO_REPEAT else timeout_s
+            deadline = time.monotonic() + timeout_s
+            while True:
+                future = client.call_async(request)
+                if self.wait_for(future.done, min(resend_s, max(0.0, deadline - time.monotonic()))):
+                    return future.result()
+                client.remove_pending_request(future)
+                if time.monotonic() >= deadline:
+                    raise TimeoutError(f'service {name} did not answer within {timeout_s} s')
         finally:
             self.node.destroy_client(client)
 
