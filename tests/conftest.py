@@ -2,6 +2,7 @@
 import fcntl
 import os
 import random
+import signal
 import sys
 import tempfile
 
@@ -31,3 +32,8 @@ os.environ['ROS_DOMAIN_ID'] = os.environ.get('KITE_TEST_DOMAIN_ID') or str(_clai
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 os.environ.setdefault('PYTHONUNBUFFERED', '1')
 sys.path.insert(0, os.path.dirname(__file__))
+
+# Run in the background (`make test &`, nohup), pytest starts with SIGINT ignored and every program it starts
+# would inherit that: the tests that stop one with SIGINT (Ctrl-C) need the default back.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
