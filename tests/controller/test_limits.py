@@ -110,6 +110,23 @@ def test_tension_margin_keeps_a_minimum_pull_when_flying():
     assert v == pytest.approx(KE * 300.0) and flags == 0
 
 
+def test_the_minimum_pull_follows_the_raw_back_emf_when_the_estimate_lags_a_reversing_drum():
+    # a reel-in -> reel-out turn: the estimate still says -300 rad/s, the raw reading (V - R*i) says the glider has
+    # slowed the drum to -250 rad/s. At the estimate's emf the "small pull" would drive ~-14 A
+    i_floor = S.limits.tension_margin_n / (S.winch_ratio_per_m * S.winch.k_t_nm_per_a)
+    lim = limits_of(S)
+    emf_raw = KE * -250.0
+    lim.observe_raw(0.0, -2.0, emf_raw - 2.0 * R)
+    v, _, _ = lim.apply(0.0, 0.0, x(omega=-300.0, tension=150.0))
+    assert (v - emf_raw) / R == pytest.approx(-i_floor)
+    # the raw reading below the estimate (a drum speeding up inwards) leaves the floor at the estimate's emf: never a
+    # stronger pull than the estimate's
+    lim = limits_of(S)
+    lim.observe_raw(0.0, -2.0, KE * -320.0 - 2.0 * R)
+    v, _, _ = lim.apply(0.0, 0.0, x(omega=-300.0, tension=150.0))
+    assert (v - KE * -300.0) / R == pytest.approx(-i_floor)
+
+
 def test_a_drum_paying_out_into_slack_or_in_a_reel_in_is_braked():
     lim = limits_of(S)
     brake = S.limits.slack_brake_current_a

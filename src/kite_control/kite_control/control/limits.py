@@ -168,7 +168,10 @@ class Limits:
         # never less pull than the margin's worth of current (eq 3.24 at steady speed): slack is taken up, and
         # unloaded cable is not paid out
         i_floor = s.tension_margin_n / (w.winch_ratio_per_m * w.k_t_nm_per_a)
-        main_v = min(main_v, emf - w.resistance_ohm * i_floor)
+        # at the higher of the estimate's and the raw reading's back emf: where the lagging estimate still sees the
+        # drum reeling in fast (a reel-in -> reel-out turn) its emf would make this "small pull" a full-current one
+        emf_floor = emf if self._raw_emf_v is None else max(emf, self._raw_emf_v)
+        main_v = min(main_v, emf_floor - w.resistance_ohm * i_floor)
         # a drum still paying out in a reel-in, or into slack (at the reel-out -> reel-in turn the glider stops
         # pulling within 0.15 s, the drum coasts on): brake it, at the raw back emf or the predicted one,
         # whichever is lower (the estimate lags and would brake on past zero into a reel-in run-away)
