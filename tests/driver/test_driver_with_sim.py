@@ -193,6 +193,9 @@ WINCH_FAULT_DRIVER_PARAMS = (
     # reads as the -37.9 A rail and trips the peak after 4 readings instead (test_driver_trips.py,
     # main_at_sensor_rail): neutral either way
     'current_ratio_min:=0.02', 'current_ratio_max:=0.98',
+    # the trips themselves: the current clamp (27 A) would hold the jammed drum's 34 A under the peak, and the
+    # stale encoder would end it instead (the clamp's own tests: test_current_clamp.py)
+    'main_clamp_current_a:=50.0',
 )
 
 

@@ -16,7 +16,8 @@ from kite_winch_driver.safety_settings import SafetySettings
 
 # a larger value loosens: limits, timeouts, hold times, debounce counts, pulse maxima, the overdrive window
 HIGHER_LOOSENS = frozenset({
-    'watchdog_timeout_s', 'main_peak_current_a', 'main_peak_readings', 'main_continuous_current_a',
+    'watchdog_timeout_s', 'main_peak_current_a', 'main_peak_readings', 'main_clamp_current_a',
+    'main_continuous_current_a',
     'main_thermal_time_constant_s', 'storage_speed_limit_radps', 'storage_speed_hold_s',
     'storage_unloaded_voltage_v', 'storage_unloaded_hold_s', 'storage_speed_lag_s', 'battery_hold_s',
     'encoder_stale_s', 'encoder_stale_current_a', 'sensor_timeout_s', 'sensor_stuck_s', 'sensor_stuck_voltage_v',

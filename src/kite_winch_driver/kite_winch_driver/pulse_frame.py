@@ -1,5 +1,6 @@
 """The two servo pulses of a frame (plain Python): neutral at once while held, else the commanded voltages
-within each channel's limits, the storage drive's launch overdrive window and the pulse slew limit.
+within the main current clamp, each channel's limits, the storage drive's launch overdrive window and the
+pulse slew limit.
 """
 from __future__ import annotations
 
@@ -8,13 +9,14 @@ from typing import Optional
 from kite_model.rc_pulse import voltage_from_pulse
 from kite_winch_driver.command_gate import Command
 from kite_winch_driver.conversions import OverdriveWindow, limited_pulse, slew
+from kite_winch_driver.current_clamp import CurrentClamp
 from kite_winch_driver.safety_settings import SafetySettings
 from kite_winch_driver.safety_state import Latches, Outputs
 
 
 class PulseFrame:
-    def __init__(self, latches: Latches, window: OverdriveWindow):
-        self.latches, self.window = latches, window
+    def __init__(self, latches: Latches, window: OverdriveWindow, clamp: CurrentClamp):
+        self.latches, self.window, self.clamp = latches, window, clamp
         self.out = Outputs()
         self.t: Optional[float] = None       # the last frame's time (the slew step)
 
@@ -28,7 +30,8 @@ class PulseFrame:
                 self.latches.note(self.window.update(t, False))
             self.out = Outputs(engaged=engaged, faults=faults, cause=cause)
             return self.out
-        main, main_sat = limited_pulse(command.main_v, battery_v, s.main_limits)
+        main_v, _ = self.clamp.clamp(command.main_v, s.main_clamp_current_a, s.winch.resistance_ohm)
+        main, main_sat = limited_pulse(main_v, battery_v, s.main_limits)
         lo, hi = s.storage_limits.bounds()
         wanted, _ = limited_pulse(command.storage_v, battery_v, s.storage_limits, overdrive=True)
         note = self.window.update(t, not lo <= wanted <= hi) if s.storage_limits.has_overdrive else None

@@ -32,6 +32,7 @@ from kite_model.contract import FAULT_UNDERVOLTAGE as UNDERVOLTAGE
 from kite_winch_driver import calibration as cal
 from kite_winch_driver.command_gate import CommandGate
 from kite_winch_driver.conversions import OverdriveWindow
+from kite_winch_driver.current_clamp import CurrentClamp
 from kite_winch_driver.pulse_frame import PulseFrame
 from kite_winch_driver.safety_settings import SafetySettings
 from kite_winch_driver.safety_state import Latches, Outputs, Readings, fault_names
@@ -54,7 +55,8 @@ class Safety:
         self.latches = Latches()
         self.gate = CommandGate(self.latches)
         self.window = OverdriveWindow(s.storage_overdrive_max_s, s.storage_overdrive_cooldown_s)
-        self.pulses = PulseFrame(self.latches, self.window)
+        self.clamp = CurrentClamp()
+        self.pulses = PulseFrame(self.latches, self.window, self.clamp)
         self.main = MainCurrentTrip(self.latches, self.readings)
         self.storage = StorageTrip(self.latches, self.readings)
         self.battery = BatteryTrip(self.latches, self.readings)
@@ -116,6 +118,7 @@ class Safety:
         self.encoder.since = t
         self.pulses.t = None
         self.window.reset()
+        self.clamp.reset()
         self.pulses.out = Outputs(engaged=True, faults=self.faults, cause=self.cause)
 
     def deactivate(self) -> None:
@@ -150,6 +153,7 @@ class Safety:
         ok_main, ok_storage, ok_battery = self.sensors.check(s, main_ratio, storage_ratio, battery_sensor_v)
         if ok_main:
             r.main_current_a = cal.main_current_a(s, main_ratio)
+            self.clamp.observe(t, r.main_current_a, out.main_applied_v, s.winch.resistance_ohm, s.servo_frame_s)
             self.main.check(s, t, dt)
             self.stuck.check(t, 'main', main_ratio, r.main_current_a,
                              {'voltage': out.main_applied_v, 'speed': r.motor_speed_at(t)})

@@ -71,6 +71,10 @@ class SafetySettings:
     # one to three readings are a switching spike; a stall or cable break stays (docs/driver.md, Parameters)
     main_peak_readings: int = setting(
         4, 'consecutive main current readings above the peak that trip (125 Hz: 4 = 24-32 ms)', 1, 25)
+    # between the controller's 26 A set-point and the trip: commands reach the driver late, its readings do not
+    main_clamp_current_a: float = setting(
+        27.0, 'each frame the main voltage is clamped to the window around the newest reading\'s back emf '
+        '(V - R*i) that keeps the main current under this', 1.0, 50.0)
     main_continuous_current_a: float = setting(12.5, 'main drive continuous current (I^2t reference)', 1.0, 29.0)
     # I^2t as a first-order heating model: the time constant is assumed, not in the thesis
     main_thermal_time_constant_s: float = setting(

@@ -90,7 +90,8 @@ def safety_report(s: Safety, values: Dict[str, object]) -> Tuple[int, str, Dict[
                   battery_v=f'{r.battery_v:.2f}', main_current_a=f'{r.main_current_a:.2f}',
                   storage_current_a=f'{r.storage_current_a:.2f}', main_rms_current_a=f'{math.sqrt(r.heat_a2):.1f}',
                   storage_speed_radps=f'{r.storage_speed_radps:.0f}', encoder_events=r.encoder_events,
-                  command_sequence_gaps=s.sequence_gaps, storage_overdrive=s.window.open)
+                  command_sequence_gaps=s.sequence_gaps, storage_overdrive=s.window.open,
+                  current_clamp_frames=s.clamp.frames)
     if s.faults & ~FAULT_NOT_ARMED:
         return ERROR, s.cause, values
     if s.faults:
