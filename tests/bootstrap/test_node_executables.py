@@ -56,6 +56,7 @@ def test_node_starts_and_stops_on_sigint(watcher, package, exe):
             if proc.alive():
                 proc.stop(1)
     # Its goodbye (Fast DDS's participant removal, best effort) can be lost on a loaded machine: then the node
-    # leaves the graph when its lease runs out (Fast DDS default 20 s), not before.
+    # leaves the graph when its lease runs out (Fast DDS default 20 s), not before; the watcher's participant checks
+    # the lease on its own timer, late on a loaded machine (a fresh-clone run saw more than 30 s once)
     assert wait_for(lambda: name not in [n for n, _ in watcher.node.get_node_names_and_namespaces()],
-                    FASTDDS_LEASE_S + 10), f'{exe} still on the graph {FASTDDS_LEASE_S + 10} s after it exited'
+                    2 * FASTDDS_LEASE_S + 10), f'{exe} still on the graph {2 * FASTDDS_LEASE_S + 10} s after it exited'
