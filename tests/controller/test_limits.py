@@ -260,7 +260,7 @@ def test_guard_acts_before_the_set_point_when_the_back_emf_runs_towards_it():
 
 
 def test_guard_sees_a_voltage_step_towards_the_limit_at_the_reading_that_reports_it():
-    # a re-arm: the command steps by more than GUARD_STEP_V; that reading's current still belongs to the voltage
+    # a re-arm: the command steps by more than back_emf.STEP_V; that reading's current still belongs to the voltage
     # before the step, so the back emf comes from that one, and the current the new voltage would drive is judged
     lim = limits_of(S)
     lim.observe_raw(0.0, -5.0, -3.0)

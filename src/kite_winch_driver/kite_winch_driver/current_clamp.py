@@ -10,35 +10,29 @@ Here the reading is at most a frame old. Neutral stays neutral: the clamp shapes
 """
 from __future__ import annotations
 
-from collections import deque
 from typing import Optional, Tuple
 
-STEP_V = 1.0          # a reading right after an applied-voltage step this large still shows the voltage before it
-RATE_WINDOW_S = 0.05  # the emf's rate over this long (a reading's noise, +-0.05 V, is +-1 V/s here)
+from kite_model.back_emf import BackEmf
 
 
 class CurrentClamp:
     def __init__(self) -> None:
         self.frames = 0                            # frames whose command the clamp changed
-        self.reset()
+        self.back_emf = BackEmf()
+        self.emf_ahead_v: Optional[float] = None  # the newest reading's emf predicted lead_s ahead from its rate
+
+    @property
+    def emf_v(self) -> Optional[float]:
+        return self.back_emf.emf_v
 
     def reset(self) -> None:
-        self.emf_v: Optional[float] = None        # back emf of the newest main current reading
-        self.emf_ahead_v: Optional[float] = None  # and predicted lead_s ahead from its rate
-        self._applied_v: Optional[float] = None   # the voltage applied at the reading before
-        self._emfs: deque = deque()                # (t, emf) over RATE_WINDOW_S
+        self.back_emf.reset()
+        self.emf_ahead_v = None
 
     def observe(self, t_s: float, main_current_a: float, applied_v: float, resistance_ohm: float,
                 lead_s: float) -> None:
-        before, self._applied_v = self._applied_v, applied_v
-        v = before if before is not None and abs(applied_v - before) > STEP_V else applied_v
-        emf = v - resistance_ohm * main_current_a     # eq 3.25
-        self._emfs.append((t_s, emf))
-        while t_s - self._emfs[0][0] > RATE_WINDOW_S:
-            self._emfs.popleft()
-        t0, e0 = self._emfs[0]
-        rate = (emf - e0) / (t_s - t0) if t_s - t0 >= 0.5 * RATE_WINDOW_S else 0.0
-        self.emf_v, self.emf_ahead_v = emf, emf + rate * lead_s
+        emf, rate = self.back_emf.observe(t_s, main_current_a, applied_v, resistance_ohm)   # eq 3.25
+        self.emf_ahead_v = emf + rate * lead_s
 
     def clamp(self, main_v: float, limit_a: float, resistance_ohm: float) -> Tuple[float, bool]:
         """(main_v within the window, whether it was changed)."""

@@ -17,11 +17,11 @@ Each rule clips the main drive voltage through the steady motor equation i = (V 
 """
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 from typing import List, Optional, Tuple
 
 from kite_control.control.settings import LimitSettings
+from kite_model.back_emf import BackEmf
 from kite_model.contract import (  # noqa: F401 (the flags, for the callers of this module)
     LIMIT_AIRSPEED_LOW,
     LIMIT_CABLE_BREAK,
@@ -38,9 +38,6 @@ from kite_model.contract import (  # noqa: F401 (the flags, for the callers of t
     LIMIT_VOLTAGE,
 )
 from kite_model.winch_settings import WinchSettings
-
-GUARD_RATE_WINDOW_S = 0.05   # the raw back emf's rate: over this long (+-0.1 V noise: +-4 V/s)
-GUARD_STEP_V = 1.0           # an applied voltage step larger than this: the reading's emf uses the voltage before it
 
 
 @dataclass
@@ -71,8 +68,7 @@ class Limits:
         self._raw_i_a = 0.0                             # and that reading's current
         self._raw_emf_ahead_v: Optional[float] = None  # and predicted guard_lead_s ahead from its rate
         self._over_t: Optional[float] = None           # time of the last reading past (or heading past) the set-point
-        self._last_applied_v: Optional[float] = None
-        self._emfs: deque = deque()                     # (t, raw back emf) over GUARD_RATE_WINDOW_S
+        self._back_emf = BackEmf()                      # of each raw reading, and its rate
 
     # ----- the fast inner current loop ---------------------------------------------------------
     # The window of apply() rests on the estimate, which lags the drum (lag estimator ~110 ms): when the slack
@@ -82,16 +78,7 @@ class Limits:
     # around it, and held so for guard_hold_s while the estimate catches up.
     def observe_raw(self, t_s: float, main_current_a: float, applied_voltage_v: float) -> None:
         s, r_ohm = self.s, self.w.resistance_ohm
-        last_v, self._last_applied_v = self._last_applied_v, applied_voltage_v
-        # the driver reports a new voltage before the motor has it: after a step this reading's current still
-        # belongs to the voltage before it
-        stepped = last_v is not None and abs(applied_voltage_v - last_v) > GUARD_STEP_V
-        emf = (last_v if stepped else applied_voltage_v) - r_ohm * main_current_a   # eq 3.25
-        self._emfs.append((t_s, emf))
-        while t_s - self._emfs[0][0] > GUARD_RATE_WINDOW_S:
-            self._emfs.popleft()
-        t0, e0 = self._emfs[0]
-        rate = (emf - e0) / (t_s - t0) if t_s - t0 >= 0.5 * GUARD_RATE_WINDOW_S else 0.0
+        emf, rate = self._back_emf.observe(t_s, main_current_a, applied_voltage_v, r_ohm)   # eq 3.25
         self._raw_emf_v, self._raw_emf_ahead_v = emf, emf + rate * s.guard_lead_s
         self._raw_i_a = main_current_a
         # past the set-point now, or heading there within the lead at the voltage applied now
