@@ -47,6 +47,8 @@ def run_node(factory: Callable[[], Node], args=None, executor: Optional[Callable
             shutdown = getattr(node, 'before_exit', None)
             if shutdown:
                 shutdown()
+            # then the order rclpy's own handler gave: the context first, the executor and the node after it
+            rclpy.try_shutdown()
             if spinner is not None:
                 spinner.shutdown(timeout_sec=1.0)
             node.destroy_node()
