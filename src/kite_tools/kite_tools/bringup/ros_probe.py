@@ -64,8 +64,9 @@ class GraphProbe:
                 return waiting
 
     def configure_and_activate(self, node_name: str, timeout_s: float = 15.0,
-                               before_activate=None) -> bool:
-        """Bring a lifecycle node to active from wherever it is (a node may autostart itself)."""
+                               before_activate=None, before_configure=None) -> bool:
+        """Bring a lifecycle node to active from wherever it is (a node may autostart itself).
+        before_configure / before_activate: called once, before that transition (if this call makes it)."""
         from lifecycle_msgs.msg import State
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
@@ -73,6 +74,9 @@ class GraphProbe:
             if now == State.PRIMARY_STATE_ACTIVE:
                 return True
             if now == State.PRIMARY_STATE_UNCONFIGURED:
+                if before_configure is not None:
+                    before_configure()
+                    before_configure = None
                 self.lifecycle(node_name, Transition.TRANSITION_CONFIGURE, timeout_s)
             elif now == State.PRIMARY_STATE_INACTIVE:
                 if before_activate is not None:

@@ -95,9 +95,11 @@ def run_up(args) -> int:
             code = 1
             return code
         for spec in profile.nodes:
-            # configured, its publishers exist: let the recorder subscribe before the first message
+            # let the recorder subscribe before the first message: to the publishers the node has before its
+            # configure (the driver's /winch/sensors: it publishes readings once configured) and after it
             wait = ((lambda name=spec.name: _wait_recorded(probe, name)) if profile.has(RECORDER) else None)
-            if spec.lifecycle and not probe.configure_and_activate(spec.name, before_activate=wait):
+            if spec.lifecycle and not probe.configure_and_activate(spec.name, before_activate=wait,
+                                                                   before_configure=wait):
                 print(f'kite up: {spec.name} did not configure and activate; see {folder}/{spec.name}.log')
                 code = 1
                 return code
