@@ -58,10 +58,23 @@ def run(main_v, fault, value=0.0, settings=SafetySettings(), until_s=3.0):
 
 
 def test_drum_jam_at_6v_trips_the_peak_in_4_readings():
-    bit, cause, dt, peak = run(6.0, 'drum_jam')
+    # the trip itself: the current clamp (next test) out of the way
+    bit, cause, dt, peak = run(6.0, 'drum_jam', settings=SafetySettings(main_clamp_current_a=50.0))
     print(f'drum_jam 6 V: {cause} after {dt * 1000:.0f} ms (peak reading {peak:.1f} A)')
     assert bit == MAIN_OVERCURRENT and 'peak for 4 readings' in cause
     assert peak > 29.0 and 0.024 <= dt <= 0.032 + 0.020     # 4 readings at 125 Hz, then the next frame
+
+
+def test_drum_jam_at_6v_is_held_under_the_peak_by_the_clamp_and_the_stale_encoder_ends_it():
+    # 6 V into a jammed drum (no back emf) would drive 34 A: the clamp holds the next frames at 27 A's voltage;
+    # the silent encoder with current flowing trips within encoder_stale_s. The readings before the next frame
+    # still show the 6 V current (34 A), fewer than the peak's 4
+    bit, cause, dt, peak = run(6.0, 'drum_jam')
+    print(f'drum_jam 6 V with the clamp: {cause} after {dt:.3f} s (peak reading {peak:.1f} A)')
+    assert bit == ENCODER_STALE and peak > 29.0
+    held_a = float(cause.split('main current is ')[1].split(' A')[0])
+    assert 25.0 < held_a < SafetySettings().main_clamp_current_a + 0.5
+    assert 0.25 <= dt <= 0.25 + 0.03
 
 
 def test_drum_jam_at_3v_with_default_settings_trips_the_stale_encoder_first():
