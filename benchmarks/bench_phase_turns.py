@@ -137,11 +137,12 @@ def main() -> int:
     ap.add_argument('--latency-ms', default='0', help='command latency, controller to driver, ms (a comma list: '
                     'one run per value)')
     ap.add_argument('--no-clamp', action='store_true', help="without the driver's current clamp")
-    ap.add_argument('--only', default='', help='run only the configurations whose name contains this')
+    ap.add_argument('--only', default='', help='run only the configurations whose name contains this '
+                    '(a comma list: any of them)')
     a = ap.parse_args()
     out = {'duration_s': a.duration, 'load_average_before': os.getloadavg()[0], 'runs': {}}
     for name, (scenario, overrides) in CONFIGS.items():
-        if a.only not in name:
+        if not any(part in name for part in a.only.split(',')):
             continue
         for latency_ms in (float(v) for v in a.latency_ms.split(',')):
             t0 = time.perf_counter()
