@@ -173,6 +173,7 @@ class SimNode(Node):
             # skipped periods are stepped too, so simulated time keeps up with the wall clock
             if not self._winch_held:
                 self.plant.step(verdict.periods * self.p['step_period_s'])
+                self._publish_encoder()   # first: a position report carries the step's end time, its events earlier
                 # a still drum sends no events, but the 1047 gives its position on attach: until the first event
                 if not self._encoder_seen and now - self._held_report_s >= HELD_REPORT_PERIOD_S:
                     self._report_position(now)
@@ -186,7 +187,6 @@ class SimNode(Node):
             self.plant = None
             self.diagnostics.publish_now()
             return
-        self._publish_encoder()
         self.emulator.poll(now)
 
     def _apply_pulses(self, now: float) -> None:
