@@ -69,3 +69,13 @@ def test_a_rising_emf_tightens_the_window_one_frame_ahead():
     assert c.emf_ahead_v == pytest.approx(c.emf_v + 56.0 * 0.02)
     v, changed = c.clamp(0.0, LIMIT, R)
     assert changed and v == pytest.approx(c.emf_ahead_v - LIMIT * R)
+
+
+def test_a_main_reading_out_of_range_leaves_no_clamp_on_an_old_emf():
+    r = Rig(noise_a=0.0, current_ratio_max=0.98)             # the band test_driver_with_sim's faults use
+    r.main_v = 0.0
+    r.run(0.2)
+    feed(r, -20.0, n=10)
+    assert r.s.clamp.emf_v is not None
+    feed(r, ratio=1.0)                                       # a wire shorted to +5 V: outside the valid band
+    assert r.s.clamp.emf_v is None

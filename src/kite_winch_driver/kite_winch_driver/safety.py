@@ -158,6 +158,8 @@ class Safety:
             self.stuck.check(t, 'main', main_ratio, r.main_current_a,
                              {'voltage': out.main_applied_v, 'speed': r.motor_speed_at(t)})
             self.encoder.check(s, t, self.active)
+        else:
+            self.clamp.reset()   # no back emf from a reading that is not a current: no clamp on an old one
         if ok_storage:
             r.storage_current_a = cal.storage_current_a(s, storage_ratio)
             self.storage.check(s, t, dt, out.storage_applied_v, self.window.open)
