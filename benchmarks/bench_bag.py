@@ -136,33 +136,92 @@ time.sleep(1.0)
 '''
 
 
-def bench_recorder_cpu(tmp: str, rates=(500, 1000, 2000), dur_s: float = 20.0) -> dict:
+def bench_recorder_cpu(tmp: str, rates=(500, 1000, 2000), dur_s: float = 20.0, pauses=(0.01, 0.0)) -> dict:
+    """The recorder at the default wake_pause_s and at 0 (a wake-up per message, rclpy's executor as is),
+    each rate measured with both, one after the other."""
     rows = []
     for rate in rates:
-        name = f'cpu{rate}'
-        rec = subprocess.Popen([exe('kite_control', 'recorder'), '--ros-args', '-p', f'output_dir:={tmp}',
-                                '-p', f'bag_name:={name}', '-p', 'topics:=/bench/sensors'],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        time.sleep(0.5)
-        pub = subprocess.Popen([sys.executable, '-c', PUBLISHER, str(rate), str(dur_s)], stdout=subprocess.PIPE,
-                               text=True)
-        # CPU over the publishing window only (after discovery)
-        wait(lambda: False, 3.0)
-        c0, t0 = cpu_s(rec.pid), time.monotonic()
-        pub.wait(dur_s + 60)
-        c1, t1 = cpu_s(rec.pid), time.monotonic()
-        out = pub.stdout.read()
-        sent = int(out.split()[1]) if out.startswith('SENT') else 0
-        rec.send_signal(signal.SIGINT)
-        rec.wait(30)
-        bag, store = decode_all(os.path.join(tmp, name))
-        seqs = [store.deserialize_cdr(m.data, m.type).encoder_events for m in bag.messages()]
-        gaps = int(np.sum(np.diff(seqs) != 1)) if len(seqs) > 1 else 0
-        core = (c1 - c0) / (t1 - t0)
-        rows.append({'rate_msgs_per_s': rate, 'sent': sent, 'recorded': len(seqs),
-                     'recorded_from_first': (seqs[-1] - seqs[0] + 1) if seqs else 0, 'sequence_gaps': gaps,
-                     'recorder_cpu_core_fraction': core, 'cpu_percent_per_1000_msgs_per_s': 100 * core / (rate / 1000)})
+        for pause in pauses:
+            rows.append(_recorder_cpu_row(tmp, rate, dur_s, pause))
+            print('  ', rows[-1], flush=True)
     return {'duration_s': dur_s, 'rows': rows}
+
+
+def _recorder_cpu_row(tmp: str, rate: float, dur_s: float, pause: float) -> dict:
+    name = f'cpu{rate}-{pause}'
+    rec = subprocess.Popen([exe('kite_control', 'recorder'), '--ros-args', '-p', f'output_dir:={tmp}',
+                            '-p', f'bag_name:={name}', '-p', 'topics:=/bench/sensors', '-p', f'wake_pause_s:={pause}'],
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    time.sleep(0.5)
+    pub = subprocess.Popen([sys.executable, '-c', PUBLISHER, str(rate), str(dur_s)], stdout=subprocess.PIPE,
+                           text=True)
+    # CPU over the publishing window only (after discovery)
+    wait(lambda: False, 3.0)
+    c0, t0 = cpu_s(rec.pid), time.monotonic()
+    pub.wait(dur_s + 60)
+    c1, t1 = cpu_s(rec.pid), time.monotonic()
+    out = pub.stdout.read()
+    sent = int(out.split()[1]) if out.startswith('SENT') else 0
+    rec.send_signal(signal.SIGINT)
+    rec.wait(30)
+    bag, store = decode_all(os.path.join(tmp, name))
+    seqs = [store.deserialize_cdr(m.data, m.type).encoder_events for m in bag.messages()]
+    gaps = int(np.sum(np.diff(seqs) != 1)) if len(seqs) > 1 else 0
+    core = (c1 - c0) / (t1 - t0)
+    return {'rate_msgs_per_s': rate, 'wake_pause_s': pause, 'sent': sent, 'recorded': len(seqs),
+            'recorded_from_first': (seqs[-1] - seqs[0] + 1) if seqs else 0, 'sequence_gaps': gaps,
+            'recorder_cpu_core_fraction': core, 'cpu_percent_per_1000_msgs_per_s': 100 * core / (rate / 1000),
+            'load_avg': os.getloadavg()}
+
+
+def bench_writers(tmp: str, n: int = 20000, reps: int = 3) -> dict:
+    """Our BagWriter against the rosbags library's rosbag2 writer (MCAP, zstd chunks), the same messages
+    in the same process, alternating: CPU time per message, the file closed (summary, metadata) included."""
+    from rclpy.serialization import serialize_message
+    from rosbags.rosbag2 import Writer
+    from rosbags.rosbag2.enums import CompressionFormat, CompressionMode, StoragePlugin
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    from kite_control.bag.mcap_writer import BagWriter
+    from kite_control.bag.msgdefs import cached_definition
+    from kite_control.bag.storage import TopicInfo
+    from kite_interfaces.msg import WinchSensors
+    msgs = [serialize_message(WinchSensors(encoder_events=k, main_current_a=0.01 * k)) for k in range(n)]
+    t0 = time.time_ns()
+    stamps = [t0 + k * 1_000_000 for k in range(n)]
+    msgdef = cached_definition(SENSORS)
+    store = get_typestore(Stores.ROS2_KILTED)
+    store.register(get_types_from_msg(msgdef, SENSORS))
+    rihs01 = store.hash_rihs01(SENSORS)
+
+    def ours(path):
+        bag = BagWriter(path)
+        bag.create_topic(TopicInfo('/bench/sensors', SENSORS, 'cdr', ''), msgdef)
+        for data, ts in zip(msgs, stamps, strict=True):
+            bag.write('/bench/sensors', data, ts, ts)
+        bag.close()
+
+    def theirs(path):
+        w = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+        w.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        w.open()
+        conn = w.add_connection('/bench/sensors', SENSORS, msgdef=msgdef, rihs01=rihs01)
+        for data, ts in zip(msgs, stamps, strict=True):
+            w.write(conn, ts, data)
+        w.close()
+
+    cpu = {'kite_control.bag': [], 'rosbags': []}
+    for rep in range(reps):
+        for name, fn in (('kite_control.bag', ours), ('rosbags', theirs)):
+            path = os.path.join(tmp, f'writers-{name}-{rep}')
+            c0 = time.process_time()
+            fn(path)
+            cpu[name].append((time.process_time() - c0) / n * 1e6)
+            shutil.rmtree(path, ignore_errors=True)
+    per_msg = {k: float(np.median(v)) for k, v in cpu.items()}
+    return {'messages': n, 'reps': reps, 'cpu_us_per_message': cpu, 'median_cpu_us_per_message': per_msg,
+            'ratio_ours_to_rosbags': per_msg['kite_control.bag'] / per_msg['rosbags'],
+            'load_avg': os.getloadavg()}
 
 
 # --- 3. the acceptance run ------------------------------------------------------------------
@@ -452,6 +511,8 @@ def main(argv=None) -> int:
         if 'cpu' not in args.skip:
             results['recorder_cpu'] = bench_recorder_cpu(tmp)
             print('recorder cpu:', results['recorder_cpu'], flush=True)
+            results['writers_side_by_side'] = bench_writers(tmp)
+            print('writers:', results['writers_side_by_side'], flush=True)
         if 'up' not in args.skip:
             results['kite_up_record'] = bench_up(tmp, args.duration)
             print('kite up:', json.dumps({k: v for k, v in results['kite_up_record'].items() if k != 'stdout_tail'}),

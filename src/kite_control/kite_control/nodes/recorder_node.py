@@ -25,6 +25,7 @@ from kite_common.diagnostics import ERROR, OK, WARN, Diagnostics
 from kite_common.drain import drain
 from kite_common.main import run_node
 from kite_common.node_params import ParamTable
+from kite_common.paced_executor import PacedExecutor
 from kite_common.params import ParamSpec
 from kite_control.bag.durable import BagExists
 from kite_control.bag.mcap_writer import BagWriter, qos_profile_dict, qos_yaml
@@ -47,6 +48,10 @@ PARAMS = [
               '(at once too on a mode or phase change, a safety flag or an ERROR on /diagnostics)', 0.2, 30.0),
     ParamSpec('discovery_period_s', 0.5, 'how often the graph is checked for new topics, s', 0.1, 10.0),
     ParamSpec('queue_depth', 1000, 'subscription queue depth per topic', 10, 100000),
+    # a wake-up costs far more than a message and each one drains every queue: 10 ms puts ~13 messages of a
+    # 1.25 kHz topic in each (queue_depth is the bound) and adds 10 ms to what a SIGKILL can lose
+    ParamSpec('wake_pause_s', 0.01, 'pause before each wait for messages, s (0: wake for every message)',
+              0.0, 0.1),
     ParamSpec('record_on_start', True, 'start recording at once (false: wait for /recorder/record true)'),
     ParamSpec('nice', -10, 'niceness of all recorder threads: a busy machine must not starve the recording '
               '(below 0 needs CAP_SYS_NICE; refused: normal scheduling, logged)', -20, 19),
@@ -128,6 +133,11 @@ class Recorder(Node):
         self.create_subscription(ControllerStatus, '/controller/status', self._on_status, 10)
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 50)
         self._discover()
+
+    @property
+    def wake_pause_s(self) -> float:
+        """PacedExecutor's pause."""
+        return self.params['wake_pause_s']
 
     def _new_folder(self) -> str:
         p = self.params
@@ -313,7 +323,7 @@ class Recorder(Node):
 
 
 def main(args=None) -> int:
-    return run_node(Recorder, args)
+    return run_node(Recorder, args, executor=PacedExecutor)
 
 
 if __name__ == '__main__':
