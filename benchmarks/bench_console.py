@@ -14,8 +14,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import socket
 import statistics
+import subprocess
 import sys
 import time
 import urllib.request
@@ -45,8 +47,8 @@ OBSERVER = """() => {
 }"""
 
 
-def free_port() -> int:
-    with socket.socket() as s:
+def free_port(kind=socket.SOCK_STREAM) -> int:
+    with socket.socket(socket.AF_INET, kind) as s:
         s.bind(('127.0.0.1', 0))
         return s.getsockname()[1]
 
@@ -105,6 +107,40 @@ def task_duration(cdp) -> float:
 def pct(xs, q):
     xs = sorted(xs)
     return xs[min(len(xs) - 1, int(round(q / 100 * (len(xs) - 1))))]
+
+
+class GraphBeside:
+    """The whole sim graph in AUTO (`kite up --headless`) on a ROS domain of its own: the load the
+    laptop carries in the field, without its /winch/state mixing with the benchmark's."""
+
+    def __init__(self, duration_s: float, timeout_s: float = 120.0):
+        port = free_port(socket.SOCK_DGRAM)   # the graph's own MAVLink link, not the default 14550 another run may hold
+        env = dict(os.environ, ROS_DOMAIN_ID=str((int(os.environ['ROS_DOMAIN_ID']) + 50) % 100 + 100))
+        self.proc = subprocess.Popen(
+            [shutil.which('kite') or 'kite', 'up', '--profile', 'sim', '--headless', '--mode', 'auto',
+             '--console-port', '0', '--duration', str(duration_s),
+             '--set', f'sim.mavlink_url=udpout:127.0.0.1:{port}',
+             '--set', f'mavlink_bridge.fcu_url=udpin:127.0.0.1:{port}'],
+            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.lines = []
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            line = self.proc.stdout.readline()
+            if not line:
+                break
+            self.lines.append(line)
+            if 'press Ctrl-C to stop' in line:
+                return
+        self.stop()
+        raise RuntimeError('kite up did not come up:\n' + ''.join(self.lines[-30:]))
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(2)
+            try:
+                self.proc.wait(60)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
 
 
 def run(frame_rate_hz: float, latency_s: float, cpu_s: float, node) -> dict:
@@ -192,17 +228,24 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--latency-s', type=float, default=30.0)
     ap.add_argument('--cpu-s', type=float, default=30.0)
+    ap.add_argument('--no-graph', action='store_true',
+                    help='without the sim graph running beside the console on its own ROS domain')
     args, _unknown = ap.parse_known_args()   # make bench passes every benchmark the same arguments
     os.environ.setdefault('ROS_DOMAIN_ID', str(10 + os.getpid() % 90))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    graph = None if args.no_graph else GraphBeside(2 * (args.latency_s + args.cpu_s) + 180)
     rclpy.init()
     node = rclpy.create_node('bench_console_publisher')
     try:
+        load_start = os.getloadavg()[0]
         runs = [run(10.0, args.latency_s, args.cpu_s, node), run(20.0, args.latency_s, args.cpu_s, node)]
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+        if graph is not None:
+            graph.stop()
     out = {'benchmark': 'console', 'when_utc': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
+           'graph_beside': graph is not None, 'load_average_1min_at_start': round(load_start, 2),
            'load_average_1min_at_end': round(os.getloadavg()[0], 2), 'cpus': os.cpu_count(), 'runs': runs,
            'compare': {'servo_frame_ms': 20.0, 'thesis_sampling_hz': 10.0, 'mp2028_telemetry_hz': 5.0}}
     path = os.path.join(ROOT, 'docs', 'benchmarks', 'console.json')

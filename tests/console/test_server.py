@@ -179,6 +179,22 @@ def test_a_page_that_stops_acking_gets_no_queue_of_frames(server):
     assert s.frames_skipped > 0
 
 
+def test_new_data_goes_to_the_page_at_once_not_on_the_next_tick():
+    s = ConsoleServer(FakeBackend(), '127.0.0.1', 0, rate_hz=20, log=lambda _m: None, keepalive_s=30.0)
+    assert s.start(), s.error
+    try:
+        with connect(f'ws://127.0.0.1:{s.port}/ws', open_timeout=5) as ws:
+            assert json.loads(ws.recv(timeout=5))['type'] == 'hello'
+            first = json.loads(ws.recv(timeout=5))         # a new page's first frame comes unasked
+            ws.send(json.dumps({'ack': first['seq']}))
+            with pytest.raises(TimeoutError):               # nothing new: no frame before the keep-alive
+                ws.recv(timeout=1.0)
+            s.notify()
+            assert json.loads(ws.recv(timeout=5))['n'] > first['n']
+    finally:
+        s.stop()
+
+
 def _result(ws, id_):
     while True:
         m = json.loads(ws.recv(timeout=5))

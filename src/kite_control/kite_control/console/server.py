@@ -2,7 +2,8 @@
 
 It talks to the ROS side only through a backend object:
   backend.hello() -> dict            first frame to a new page (parameters, replay flag, ...)
-  backend.frame() -> dict            the live frame, sent to every page at the frame rate
+  backend.frame() -> dict            the live frame, sent to every page when new data is there (notify()),
+                                     at most at the frame rate and at least every KEEPALIVE_PERIODS periods
   backend.submit(Command, origin) -> concurrent.futures.Future[Outcome]
   backend.refused(Command|None, origin, reason)   log + publish a command refused before it went out
   backend.precheck(Command) -> str|None   why a command may not go out now (replay, checklist), or None
@@ -33,6 +34,9 @@ from kite_control.console.static import load_static, lookup
 
 COMMAND_TIMEOUT_S = 5.0
 MAX_IN_FLIGHT = 2
+# with no new data a frame still goes this many periods after the last (the ages on the page keep counting);
+# above 2, a 10 Hz stream at a 20 Hz frame rate never waits for a keep-alive frame just sent
+KEEPALIVE_PERIODS = 3
 
 
 def _clean(obj):
@@ -73,10 +77,12 @@ def origin_of(connection: ServerConnection) -> str:
 class ConsoleServer:
     def __init__(self, backend, host: str, port: int, token: str = '', rate_hz: float = 20.0,
                  static_root: Optional[str] = None, log: Callable[[str], None] = print,
-                 command_rate_hz: float = 5.0, confirm_ttl_s: float = CONFIRM_TTL_S):
+                 command_rate_hz: float = 5.0, confirm_ttl_s: float = CONFIRM_TTL_S,
+                 keepalive_s: Optional[float] = None):
         self.backend = backend
         self.host, self.port, self.token = host, int(port), token
         self.period_s = frame_period_s(rate_hz)
+        self.keepalive_s = KEEPALIVE_PERIODS * self.period_s if keepalive_s is None else keepalive_s
         self.files = load_static(static_root) if static_root else load_static()
         self.log = log
         self.command_rate_hz = command_rate_hz
@@ -95,6 +101,8 @@ class ConsoleServer:
         self.error: Optional[str] = None
         self._loop: Optional[asyncio.AbstractEventLoop] = None
         self._stop: Optional[asyncio.Event] = None
+        self._fresh: Optional[asyncio.Event] = None
+        self._fresh_pending = False   # one wake-up of the loop per frame, however fast the data comes
         self._ready = threading.Event()
         self._thread: Optional[threading.Thread] = None
 
@@ -112,6 +120,17 @@ class ConsoleServer:
         if self._thread:
             self._thread.join(timeout_s)
 
+    def notify(self) -> None:
+        """New data for the pages (from any thread): the next frame goes as soon as the frame rate allows."""
+        loop = self._loop
+        if self._fresh_pending or loop is None or self._fresh is None:
+            return
+        self._fresh_pending = True
+        try:
+            loop.call_soon_threadsafe(self._fresh.set)
+        except RuntimeError:   # the loop closed: the server is stopping
+            pass
+
     def _run(self) -> None:
         try:
             asyncio.run(self._main())
@@ -125,6 +144,7 @@ class ConsoleServer:
     async def _main(self) -> None:
         self._loop = asyncio.get_running_loop()
         self._stop = asyncio.Event()
+        self._fresh = asyncio.Event()
         async with serve(self._handler, self.host, self.port, process_request=self._process_request,
                          max_size=8192, ping_interval=10, ping_timeout=10, server_header=None) as server:
             self.port = server.sockets[0].getsockname()[1]
@@ -195,6 +215,7 @@ class ConsoleServer:
         self.clients.add(ws)
         try:
             await ws.send(to_json(self.backend.hello()))
+            self._fresh.set()   # a new page gets its first frame at once
             async for text in ws:
                 if isinstance(text, str) and text.startswith('{"ack":'):
                     self._on_ack(ws, text)
@@ -268,21 +289,31 @@ class ConsoleServer:
             self.log(self.error)
 
     async def _tick_loop(self) -> None:
-        next_t = time.monotonic()
+        last = -math.inf
         while True:
-            next_t += self.period_s
-            ready = [c for c in self.clients if self._may_send(c)]
-            self.frames_skipped += len(self.clients) - len(ready)
-            if ready:
+            wait = last + self.period_s - time.monotonic()
+            if wait > 0:
+                await asyncio.sleep(wait)
+            if not self._fresh.is_set():
                 try:
-                    self.seq += 1
-                    text = to_json({**self.backend.frame(), 'seq': self.seq})
-                except Exception as exc:  # keep ticking; report once per failure
-                    self.log(f'frame failed: {exc!r}')
-                    text = None
-                if text:
-                    broadcast(ready, text)
-                    self.frames_sent += 1
-            await asyncio.sleep(max(0.0, next_t - time.monotonic()))
-            if time.monotonic() - next_t > 1.0:   # fell far behind (suspended laptop): resync
-                next_t = time.monotonic()
+                    await asyncio.wait_for(self._fresh.wait(), max(0.0, last + self.keepalive_s - time.monotonic()))
+                except asyncio.TimeoutError:
+                    pass
+            self._fresh_pending = False
+            self._fresh.clear()
+            last = time.monotonic()
+            self._send_frame()
+
+    def _send_frame(self) -> None:
+        ready = [c for c in self.clients if self._may_send(c)]
+        self.frames_skipped += len(self.clients) - len(ready)
+        if not ready:
+            return
+        try:
+            self.seq += 1
+            text = to_json({**self.backend.frame(), 'seq': self.seq})
+        except Exception as exc:  # keep ticking; report once per failure
+            self.log(f'frame failed: {exc!r}')
+            return
+        broadcast(ready, text)
+        self.frames_sent += 1

@@ -45,7 +45,8 @@ SPECS = [
               'empty: one is generated and printed once)', read_only=True),
     ParamSpec('replay', False, 'show a replayed bag: all commands disabled'),
     ParamSpec('detect_replay', True, 'treat the graph as a replay when a replay/player node publishes the data'),
-    ParamSpec('frame_rate_hz', 20.0, 'frames to the page per second', 10.0, 20.0, read_only=True),
+    ParamSpec('frame_rate_hz', 20.0, 'the most frames to the page per second (sent when new data comes)', 10.0, 20.0,
+              read_only=True),
     ParamSpec('command_rate_hz', 5.0, 'commands per second a client (address) may send on average (e-stop unlimited)',
               0.5, 50.0),
     ParamSpec('confirm_timeout_s', CONFIRM_TTL_S, 'a dangerous command runs only when its confirmation comes back '
@@ -148,12 +149,19 @@ class ConsoleNode(Node):
     # --- subscriptions ---------------------------------------------------------------------
     def _on_winch(self, msg: WinchState) -> None:
         self.live.note_winch(frames.winch_frame(msg), time.monotonic())
+        self._fresh()
 
     def _on_glider(self, msg: GliderState) -> None:
         self.live.note_glider(frames.glider_frame(msg), time.monotonic())
+        self._fresh()
 
     def _on_status(self, msg: ControllerStatus) -> None:
         self.live.note_controller(frames.controller_frame(msg), time.monotonic())
+        self._fresh()
+
+    def _fresh(self) -> None:
+        if self.server is not None:
+            self.server.notify()
 
     def _on_link(self, msg: LinkStatus) -> None:
         self.live.note_link(frames.link_frame(msg))
