@@ -19,7 +19,21 @@ def _any_valid(w) -> bool:
         return any(m.valid for m in w.messages['/winch/state'])
 
 
+def _why_not_valid(w, procs) -> str:
+    """What the estimator said: its last /diagnostics values and the last state, then the nodes' logs."""
+    with w._lock:
+        diags = [st for m in w.messages['/diagnostics'] for st in m.status if st.name.endswith('estimator')]
+        last = w.messages['/winch/state'][-1] if w.messages['/winch/state'] else None
+    said = (f'{diags[-1].message}: ' + ', '.join(f'{kv.key}={kv.value}' for kv in diags[-1].values)) if diags else '-'
+    state = (f'speed {last.cable_speed_mps:.3f} m/s, tension {last.tension_n:.1f} N, power {last.mech_power_w:.0f} W'
+             if last else '-')
+    return (f'the estimate never became valid; estimator: {said}; last state: {state}\n'
+            + '\n'.join(f'--- {p.name} (alive {p.alive()}):\n{p.output()[-1500:]}' for p in procs))
+
+
 def _one_startup(index: int):
+    from diagnostic_msgs.msg import DiagnosticArray
+
     from kite_common.qos import STREAM
     from kite_interfaces.msg import WinchState
 
@@ -30,6 +44,7 @@ def _one_startup(index: int):
         mav = s.getsockname()[1]
     w = Watcher(f'startup_watcher_{index}')
     w.subscribe(WinchState, '/winch/state', STREAM, keep=5000)
+    w.subscribe(DiagnosticArray, '/diagnostics', keep=200)
     procs = []
     try:
         procs.append(start_node('kite_sim', 'sim', '-p', 'start_airborne:=true',
@@ -42,7 +57,7 @@ def _one_startup(index: int):
         assert w.wait_for(lambda: w.count('/winch/state') > 0, 90), '\n'.join(
             f'--- {p.name} (alive {p.alive()}):\n{p.output()[-1500:]}' for p in procs)
         # the Kalman is valid only once it has converged (convergence.py): a deadline for that, then the watch
-        assert w.wait_for(lambda: _any_valid(w), VALID_DEADLINE_S), 'the estimate never became valid'
+        assert w.wait_for(lambda: _any_valid(w), VALID_DEADLINE_S), _why_not_valid(w, procs)
         first = time.monotonic()
         w.wait_for(lambda: time.monotonic() - first > WATCH_S, WATCH_S + 1)
         with w._lock:
