@@ -228,6 +228,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--latency-s', type=float, default=30.0)
     ap.add_argument('--cpu-s', type=float, default=30.0)
+    ap.add_argument('--out', default=os.path.join(ROOT, 'docs', 'benchmarks', 'console.json'))
     ap.add_argument('--no-graph', action='store_true',
                     help='without the sim graph running beside the console on its own ROS domain')
     args, _unknown = ap.parse_known_args()   # make bench passes every benchmark the same arguments
@@ -248,7 +249,7 @@ def main() -> int:
            'graph_beside': graph is not None, 'load_average_1min_at_start': round(load_start, 2),
            'load_average_1min_at_end': round(os.getloadavg()[0], 2), 'cpus': os.cpu_count(), 'runs': runs,
            'compare': {'servo_frame_ms': 20.0, 'thesis_sampling_hz': 10.0, 'mp2028_telemetry_hz': 5.0}}
-    path = os.path.join(ROOT, 'docs', 'benchmarks', 'console.json')
+    path = args.out
     with open(path, 'w') as f:
         json.dump(out, f, indent=2)
     print(json.dumps(out, indent=2))

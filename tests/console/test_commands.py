@@ -1,6 +1,8 @@
 """Commands from the page: parsing, replay refusal, the OperatorCommand record, rate limiting."""
 import json
 
+import pytest
+
 from kite_control.console.commands import Outcome, allowed_now, parse_command, record_fields, result_frame
 from kite_control.console.ratelimit import TokenBucket, frame_period_s
 
@@ -52,6 +54,22 @@ def test_token_bucket_limits_rate_and_refills():
     assert not b.allow(0.1)          # 0.5 token: not yet
     assert b.allow(0.25)             # 1.25 tokens
     assert sum(b.allow(10.0 + i * 0.01) for i in range(10)) == 3
+
+
+def test_a_frame_stream_as_fast_as_the_frame_rate_does_not_wait_for_its_jitter():
+    frames = TokenBucket(rate_hz=10, burst=1.5)      # the console's frame clock at 10 Hz
+    assert frames.wait_s(0.0) == 0.0 and frames.allow(0.0)
+    assert frames.wait_s(0.01) == pytest.approx(0.04)         # two frames at once: not within a period
+    for k in range(1, 100):                                   # 10 Hz data, 3 ms early or late: never held back
+        t = k * 0.1 + (0.003 if k % 2 else -0.003)
+        assert frames.wait_s(t) == 0.0, k
+        frames.allow(t)
+    sent = 0
+    for k in range(1000):                                     # a 125 Hz stream: no more than the rate
+        t = 20.0 + k * 0.008
+        if frames.wait_s(t) == 0.0:
+            sent += frames.allow(t)
+    assert 80 <= sent <= 82                                   # 8 s at 10 Hz (+ the burst)
 
 
 def test_frame_period_is_clamped_to_10_to_20_hz():

@@ -14,9 +14,10 @@ def frame_period_s(rate_hz: float) -> float:
 
 
 class TokenBucket:
-    """At most `rate_hz` commands per second on average, bursts of `burst`; the e-stop is never limited."""
+    """At most `rate_hz` commands (or frames) per second on average, bursts of `burst`; the e-stop is never
+    limited."""
 
-    def __init__(self, rate_hz: float = 5.0, burst: int = 10):
+    def __init__(self, rate_hz: float = 5.0, burst: float = 10):
         self.rate = float(rate_hz)
         self.burst = float(burst)
         self._tokens = float(burst)
@@ -30,6 +31,11 @@ class TokenBucket:
             self._tokens -= 1.0
             return True
         return False
+
+    def wait_s(self, now_s: float) -> float:
+        """How long until allow() would say yes (0: now); takes nothing."""
+        tokens = self.burst if self._t is None else min(self.burst, self._tokens + (now_s - self._t) * self.rate)
+        return max(0.0, (1.0 - tokens) / self.rate)
 
     def full(self, now_s: float) -> bool:
         """Refilled to the burst by now: the same as a fresh bucket."""

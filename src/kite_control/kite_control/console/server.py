@@ -29,7 +29,7 @@ from websockets.http11 import Request, Response
 from kite_control.console.auth import COOKIE, FailedAttempts, check_request
 from kite_control.console.commands import Outcome, parse_command, result_frame
 from kite_control.console.confirm import CONFIRM_TTL_S, NonceBook, gate
-from kite_control.console.ratelimit import ClientBuckets, ConnectionCap, frame_period_s
+from kite_control.console.ratelimit import ClientBuckets, ConnectionCap, TokenBucket, frame_period_s
 from kite_control.console.static import load_static, lookup
 
 COMMAND_TIMEOUT_S = 5.0
@@ -37,6 +37,9 @@ MAX_IN_FLIGHT = 2
 # with no new data a frame still goes this many periods after the last (the ages on the page keep counting);
 # above 2, a 10 Hz stream at a 20 Hz frame rate never waits for a keep-alive frame just sent
 KEEPALIVE_PERIODS = 3
+# the frame rate is a token bucket: a stream as fast as the frame rate, a little early, waits for its jitter,
+# not for a whole period; the long-run rate stays the frame rate
+FRAME_BURST = 1.5
 
 
 def _clean(obj):
@@ -103,6 +106,7 @@ class ConsoleServer:
         self._stop: Optional[asyncio.Event] = None
         self._fresh: Optional[asyncio.Event] = None
         self._fresh_pending = False   # one wake-up of the loop per frame, however fast the data comes
+        self._owed = False            # a page behind its acks was skipped: a frame is due when it acks
         self._ready = threading.Event()
         self._thread: Optional[threading.Thread] = None
 
@@ -261,6 +265,9 @@ class ConsoleServer:
             return
         if isinstance(seq, int):
             self.acked[ws] = max(seq, self.acked.get(ws, 0))
+            if self._owed and self._may_send(ws):   # it missed data while behind: the latest goes now
+                self._owed = False
+                self._fresh.set()
 
     def _may_send(self, ws: ServerConnection) -> bool:
         acked = self.acked.get(ws)
@@ -289,9 +296,9 @@ class ConsoleServer:
             self.log(self.error)
 
     async def _tick_loop(self) -> None:
-        last = -math.inf
+        last, frames = -math.inf, TokenBucket(1.0 / self.period_s, FRAME_BURST)
         while True:
-            wait = last + self.period_s - time.monotonic()
+            wait = frames.wait_s(time.monotonic())
             if wait > 0:
                 await asyncio.sleep(wait)
             if not self._fresh.is_set():
@@ -302,18 +309,23 @@ class ConsoleServer:
             self._fresh_pending = False
             self._fresh.clear()
             last = time.monotonic()
-            self._send_frame()
+            sent, self._owed = self._send_frame()
+            if sent:
+                frames.allow(last)
 
-    def _send_frame(self) -> None:
+    def _send_frame(self):
+        """The frame to every page not too far behind its acks -> (sent, a page was skipped)."""
         ready = [c for c in self.clients if self._may_send(c)]
-        self.frames_skipped += len(self.clients) - len(ready)
+        skipped = len(self.clients) - len(ready)
+        self.frames_skipped += skipped
         if not ready:
-            return
+            return False, skipped > 0
         try:
             self.seq += 1
             text = to_json({**self.backend.frame(), 'seq': self.seq})
         except Exception as exc:  # keep ticking; report once per failure
             self.log(f'frame failed: {exc!r}')
-            return
+            return False, skipped > 0
         broadcast(ready, text)
         self.frames_sent += 1
+        return True, skipped > 0
