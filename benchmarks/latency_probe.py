@@ -1,6 +1,7 @@
 """Sensor -> command on the wire, measured from outside the project: a plain rclpy subscriber of
 /winch/command that takes each command's receive time minus its source_stamp (the stamp of the WinchSensors
-reading it was computed from). It uses nothing of this project but the message type.
+reading it was computed from). It uses nothing of this project but the message type. Over every command, and
+over the first command computed from each reading (a later one from the same reading means no newer reading came).
 
     python benchmarks/latency_probe.py [--seconds 20] [--out FILE.json]
 """
@@ -37,13 +38,16 @@ def main() -> int:
                   file=sys.stderr)
     rclpy.init()
     node = rclpy.create_node('latency_probe')
-    lat_ms, count = [], [0]
+    lat_ms, first_ms, count, seen = [], [], [0], set()
 
     def on_cmd(msg: WinchCommand) -> None:
         count[0] += 1
         src = msg.source_stamp.sec + msg.source_stamp.nanosec * 1e-9
         if src > 0.0:
             lat_ms.append(1000.0 * (node.get_clock().now().nanoseconds * 1e-9 - src))
+            if src not in seen:     # the first command computed from this reading: its sensor -> command time
+                seen.add(src)
+                first_ms.append(lat_ms[-1])
 
     node.create_subscription(WinchCommand, '/winch/command', on_cmd,
                              QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT))
@@ -53,10 +57,15 @@ def main() -> int:
     node.destroy_node()
     rclpy.shutdown()
     lat_ms.sort()
-    out = {'commands': count[0], 'with_source_stamp': len(lat_ms), 'window_s': a.seconds}
+    first_ms.sort()
+    out = {'commands': count[0], 'with_source_stamp': len(lat_ms), 'window_s': a.seconds,
+           'readings_used': len(first_ms)}
     if lat_ms:
         out.update(wire_p50_ms=round(percentile(lat_ms, 0.5), 3), wire_p99_ms=round(percentile(lat_ms, 0.99), 3),
-                   wire_max_ms=round(lat_ms[-1], 3))
+                   wire_max_ms=round(lat_ms[-1], 3),
+                   # a command whose reading had been used before waited for a newer one that did not come
+                   first_use_p50_ms=round(percentile(first_ms, 0.5), 3),
+                   first_use_p99_ms=round(percentile(first_ms, 0.99), 3), first_use_max_ms=round(first_ms[-1], 3))
     text = json.dumps(out)
     if a.out:
         with open(a.out, 'w', encoding='utf-8') as f:
