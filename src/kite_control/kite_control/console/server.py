@@ -310,7 +310,7 @@ class ConsoleServer:
             self._fresh.clear()
             last = time.monotonic()
             sent, self._owed = self._send_frame()
-            if sent:
+            if sent or not self.clients:   # no page open: still no more wake-ups than the frame rate
                 frames.allow(last)
 
     def _send_frame(self):
