@@ -24,7 +24,7 @@ PITCH_TRUE_RAD, PITCH_FORGED_RAD = math.radians(10.0), math.radians(40.0)
 
 class Peer:
     """Sends HEARTBEAT at 1 Hz and ATTITUDE at rate_hz as system/component, optionally a forged
-    COMMAND_ACK (DO_SET_SERVO accepted) with every ATTITUDE; counts the frames it receives."""
+    COMMAND_ACK (DO_SET_SERVO accepted) with every ATTITUDE; keeps the datagrams the bridge sends it."""
 
     def __init__(self, bridge_port: int, system: int, pitch_rad: float, rate_hz: float, forge_acks=False):
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -48,9 +48,12 @@ class Peer:
             self.sent += 1
             k += 1
             try:
-                self.received.append(self.sock.recv(65535))
+                data, sender = self.sock.recvfrom(65535)
             except (socket.timeout, OSError):
-                pass
+                continue
+            # only the bridge's socket counts: a DDS participant that had this port before may still send to it
+            if sender == self.dest:
+                self.received.append(data)
 
     def close(self):
         self._stop.set()
