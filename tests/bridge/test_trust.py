@@ -130,7 +130,9 @@ class Peers:
         frames = []
         try:
             while True:
-                frames += decode(sock.recv(65535))
+                data, sender = sock.recvfrom(65535)
+                if sender == ('127.0.0.1', self.port):   # not a DDS participant that had this port before
+                    frames += decode(data)
         except socket.timeout:
             return frames
 
@@ -189,8 +191,8 @@ def test_with_signing_only_signed_frames_count_and_ours_are_signed(tmp_path):
         assert wait_for(lambda: b.ctx.counters.unsigned_refused == 1, 5)
         assert b.ctx.glider.pitch_rad == pytest.approx(PITCH_TRUE) and b.status()['signing'] == 'on'
         check = SignatureCheck(KEY)
-        frames = peers.received(peers.ap)  # the bridge's heartbeat: signed with the key
-        assert frames
+        frames = []   # the bridge's heartbeat (1 Hz): signed with the key
+        assert wait_for(lambda: frames.extend(peers.received(peers.ap)) or frames, 5)
         assert all(check.check(bytes(m.get_msgbuf())) is None for m in frames)
     finally:
         peers.close()
