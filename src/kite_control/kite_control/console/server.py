@@ -37,8 +37,8 @@ MAX_IN_FLIGHT = 2
 # with no new data a frame still goes this many periods after the last (the ages on the page keep counting);
 # above 2, a 10 Hz stream at a 20 Hz frame rate never waits for a keep-alive frame just sent
 KEEPALIVE_PERIODS = 3
-# the frame rate is a token bucket: a stream as fast as the frame rate, a little early, waits for its jitter,
-# not for a whole period; the long-run rate stays the frame rate
+# the frame rate is a token bucket: a stream as fast as the frame rate is not held back by its jitter, and the
+# long-run rate stays the frame rate
 FRAME_BURST = 1.5
 
 

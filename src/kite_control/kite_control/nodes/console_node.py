@@ -149,17 +149,17 @@ class ConsoleNode(Node):
     # --- subscriptions ---------------------------------------------------------------------
     def _on_winch(self, msg: WinchState) -> None:
         self.live.note_winch(frames.winch_frame(msg), time.monotonic())
-        self._fresh()
+        self._notify_pages()
 
     def _on_glider(self, msg: GliderState) -> None:
         self.live.note_glider(frames.glider_frame(msg), time.monotonic())
-        self._fresh()
+        self._notify_pages()
 
     def _on_status(self, msg: ControllerStatus) -> None:
         self.live.note_controller(frames.controller_frame(msg), time.monotonic())
-        self._fresh()
+        self._notify_pages()
 
-    def _fresh(self) -> None:
+    def _notify_pages(self) -> None:
         if self.server is not None:
             self.server.notify()
 
