@@ -197,13 +197,14 @@ def run(scenario_name: str, duration_s: Optional[float] = None, overrides: Seque
     if not duration > 0:
         raise ValueError(f'duration {duration!r} s must be positive')
     loop, fig = _Loop(sc, settings, est, mode_name), _Figures()
+    tracing = keep_trace or sc.estimator is not None      # the trace feeds the estimation errors, if asked for
     t_end = loop.plant.t + duration
     wall0 = time.perf_counter()
     while loop.plant.t < t_end - 1e-9:
         t, truth, v_bat = loop.sense()
         d = loop.act(t, v_bat)
         fig.add(t, loop.dt, truth, loop.pm)
-        if loop.state is not None:
+        if tracing and loop.state is not None:
             fig.record(t, truth, loop.state, loop.pm, d.pitch_setpoint_rad)
     wall = time.perf_counter() - wall0
     return BatchResult(_summary(sc, loop, fig, kind, duration, skip_cycles, wall), list(fig.cycles.cycles),

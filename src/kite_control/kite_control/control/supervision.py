@@ -37,7 +37,8 @@ class Supervision:
 
     def reset(self) -> None:
         self._low_since: Optional[float] = None
-        self._tensions: deque = deque()           # (t, estimated tension) over the last cable_break_mean_s
+        self._tension_times: deque = deque()      # the estimated tensions over the last cable_break_mean_s,
+        self._tensions: deque = deque()           # kept apart so that sum() runs in C (the batch's hot path)
         self._high_since: Optional[float] = None
         self._slow_since: Optional[float] = None
         self._stalled = False
@@ -55,10 +56,12 @@ class Supervision:
         if state is not None and state.valid:
             # the estimate is noisy (+-10 N on a free drum): the clock stops only when the tension has been
             # back above the margin for cable_break_reset_s
-            self._tensions.append((t_s, state.tension_n))
-            while self._tensions and t_s - self._tensions[0][0] > r.cable_break_mean_s:
+            self._tension_times.append(t_s)
+            self._tensions.append(state.tension_n)
+            while self._tension_times and t_s - self._tension_times[0] > r.cable_break_mean_s:
+                self._tension_times.popleft()
                 self._tensions.popleft()
-            tension = sum(x for _, x in self._tensions) / len(self._tensions)
+            tension = sum(self._tensions) / len(self._tensions)
             if tension < margin:
                 self._high_since = None
             elif self._high_since is None:
