@@ -73,6 +73,7 @@ def main() -> int:
     ap.add_argument('--baseline', default='bcddecf', help='the older commit measured beside HEAD')
     ap.add_argument('--repeats', type=int, default=3, help='runs of each case per tree (best CPU kept)')
     ap.add_argument('--out', default=str(ROOT / 'docs' / 'benchmarks' / 'batch.json'))
+    ap.add_argument('--page', default=str(ROOT / 'docs' / 'perf' / 'batch.md'), help="the table ('' for none)")
     a = ap.parse_args()
     head = subprocess.run(['git', '-C', str(ROOT), 'rev-parse', '--short', 'HEAD'], capture_output=True,
                           text=True, check=True).stdout.strip()
@@ -106,7 +107,27 @@ def main() -> int:
            'load_average_before': load_before, 'load_average_after': os.getloadavg(),
            'wall_s': time.perf_counter() - t0, 'rows': rows}
     Path(a.out).write_text(json.dumps(doc, indent=1) + '\n')
+    if a.page:
+        Path(a.page).write_text(page(doc))
     return 0 if all(r['identical'] for r in rows) else 1
+
+
+def page(doc: dict) -> str:
+    """docs/perf/batch.md from the run's JSON."""
+    lines = ['# The batch loop (`kite sim`) measured', '',
+             f"Written by `python benchmarks/bench_batch.py` from docs/benchmarks/batch.json ({doc['date']}, "
+             f"{doc['machine']}, load average {doc['load_average_before'][0]:.1f} before and "
+             f"{doc['load_average_after'][0]:.1f} after, {doc['wall_s']:.0f} s). HEAD {doc['head']} against "
+             f"{doc['baseline']}, each case in its own process, the two trees alternating, best of "
+             f"{doc['repeats']} by CPU time; `identical`: the summary (all but the real-time factor) and a hash of "
+             'the trace and the cycles are the same in every run of both trees.', '',
+             '| case | s | HEAD CPU x | HEAD wall x | baseline CPU x | baseline wall x | HEAD / baseline | identical |',
+             '| --- | --- | --- | --- | --- | --- | --- | --- |']
+    for r in doc['rows']:
+        lines.append(f"| {r['case']} | {r['duration_s']:.0f} | {r['new_cpu_factor']:.0f} | {r['new_wall_factor']:.0f} | "
+                     f"{r['old_cpu_factor']:.0f} | {r['old_wall_factor']:.0f} | {r['speed_up_cpu']:.2f} | "
+                     f"{'yes' if r['identical'] else '**no**'} |")
+    return '\n'.join(lines) + '\n'
 
 
 if __name__ == '__main__':

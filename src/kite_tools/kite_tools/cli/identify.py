@@ -8,7 +8,10 @@ import sys
 import time
 
 from kite_control.bag.storage import BagError
+from kite_model.contract import FAULT_NAMES, flag_names
 from kite_tools.analysis import identification_sequence as test_sequence
+
+ARM_TIMEOUT_S = 10.0   # the driver's arming, seen on its /winch/sensors, must come within this
 
 
 def add_identify_arguments(parser) -> None:
@@ -87,15 +90,16 @@ def _run_sequence(args) -> int:
     from rclpy.node import Node
 
     from kite_common.qos import STREAM
-    from kite_interfaces.msg import WinchCommand
+    from kite_interfaces.msg import WinchCommand, WinchSensors
     rclpy.init(args=[])
     node = Node('kite_identify_sequence')
     pub = node.create_publisher(WinchCommand, '/winch/command', STREAM)
+    driver = {}      # the driver's newest fault_flags: the sequence starts only once it is armed
+    node.create_subscription(WinchSensors, '/winch/sensors', lambda m: driver.update(flags=int(m.fault_flags)), STREAM)
     if args.sim_release and not _sim_release(node):
         node.destroy_node()
         rclpy.try_shutdown()
         return 1
-    # commands sent before the driver's subscription has matched are lost, and with them the arming
     deadline = time.monotonic() + 20.0
     while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
         rclpy.spin_once(node, timeout_sec=0.05)
@@ -104,25 +108,51 @@ def _run_sequence(args) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
         return 1
-    arm_commands = int(args.rate_hz)  # the first second of commands arms (one lost command must not matter)
-    period, seq, t0 = 1.0 / args.rate_hz, 0, time.monotonic()
-    end = test_sequence.duration_s()
+    period, seq = 1.0 / args.rate_hz, 0
+
+    def send(volts: float, storage: float, arm: bool) -> None:
+        nonlocal seq
+        msg = WinchCommand(main_voltage_v=volts, storage_voltage_v=storage, sequence=seq, arm=arm)
+        msg.header.stamp = node.get_clock().now().to_msg()
+        pub.publish(msg)
+        seq += 1
+
+    def wait_until(t_next: float) -> None:
+        while True:
+            left = t_next - time.monotonic()
+            if left <= 0.0:
+                return
+            rclpy.spin_once(node, timeout_sec=left)
+
     try:
+        # zero volts with arm=true until the driver's own readings say armed: the recorder's subscription can
+        # match before the driver's, and commands sent before that are lost, with them the arming
+        t_arm, armed = time.monotonic(), False
+        while time.monotonic() - t_arm < ARM_TIMEOUT_S and not armed:
+            send(0.0, 0.0, True)
+            wait_until(t_arm + seq * period)
+            armed = driver.get('flags') == 0
+        if not armed:
+            why = (', '.join(flag_names(driver['flags'], FAULT_NAMES)) if 'flags' in driver
+                   else 'no /winch/sensors from the driver')
+            print(f'kite identify: the driver did not arm within {ARM_TIMEOUT_S:g} s ({why}); nothing was driven',
+                  file=sys.stderr)
+            return 1
+        t0, end, start_seq = time.monotonic(), test_sequence.duration_s(), seq
         while True:
             t = time.monotonic() - t0
-            volts = test_sequence.voltage_at(t)
-            storage = test_sequence.storage_voltage_at(t) if args.loaded else 0.0
-            msg = WinchCommand(main_voltage_v=volts, storage_voltage_v=storage, sequence=seq,
-                               arm=(seq < arm_commands))
-            msg.header.stamp = node.get_clock().now().to_msg()
-            pub.publish(msg)
-            seq += 1
+            send(test_sequence.voltage_at(t), test_sequence.storage_voltage_at(t) if args.loaded else 0.0, False)
             if t > end:
                 break
-            time.sleep(max(0.0, t0 + seq * period - time.monotonic()))
-        print(f'kite identify: sequence done ({seq} commands); now run kite identify on the bag')
+            wait_until(t0 + (seq - start_seq) * period)
+            if driver['flags'] != 0:
+                print(f'kite identify: the driver holds neutral at {t:.1f} s of the sequence '
+                      f'({", ".join(flag_names(driver["flags"], FAULT_NAMES))}); stopped', file=sys.stderr)
+                send(0.0, 0.0, False)
+                return 1
+        print(f'kite identify: sequence done ({seq - start_seq} commands); now run kite identify on the bag')
     except KeyboardInterrupt:
-        pub.publish(WinchCommand(main_voltage_v=0.0, storage_voltage_v=0.0, sequence=seq))
+        send(0.0, 0.0, False)
         print('kite identify: interrupted: zero volts sent', file=sys.stderr)
         return 1
     finally:
