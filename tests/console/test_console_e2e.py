@@ -255,7 +255,8 @@ def test_estop_makes_the_simulator_see_neutral_pulses_and_they_stay(graph, page)
         graph.watcher.wait_for(graph.driving, 3)
     assert graph.driving(), (
         f'the graph never drove the winch ({graph.driver_kind} driver): ' + text(page, '#reason') + ' / '
-        + text(page, '#alarms'))
+        + text(page, '#alarms') + '\n' + graph.watcher.endpoints('/hw/encoder', '/hw/analog', '/winch/sensors')
+        + '\n--- driver:\n' + graph.driver.output()[-2000:])
     page.keyboard.press('Space')
     page.wait_for_function('kiteConsole.estopWall !== undefined', timeout=30000)
     pressed = page.evaluate('kiteConsole.estopWall') / 1000.0

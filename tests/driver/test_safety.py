@@ -297,6 +297,12 @@ def test_waiting_for_first_readings_holds_neutral_without_latching():
     s.on_analog(2.01, ratio_from_1122_current(0.0), ratio_from_1122_current(0.0), sensor_v_from_1135_voltage(24.0))
     s.on_command(2.02, 6.0, 0.0, True, 2)
     out = s.frame(2.03)
+    # currents but no encoder position yet: the cable length is unknown, so still no drive
+    assert neutral(out) and out.faults & S.DEVICE_DETACHED and 'no encoder reading' in out.cause
+    assert s.take_new_faults() == []
+    s.on_encoder(2.04, 0, 0.0)     # the 1047's position on attach (or the sim's position report)
+    s.on_command(2.05, 6.0, 0.0, True, 3)
+    out = s.frame(2.06)
     assert out.faults == 0 and out.main_pulse_us > 1500.0
 
 

@@ -19,15 +19,23 @@ def _any_valid(w) -> bool:
         return any(m.valid for m in w.messages['/winch/state'])
 
 
+def _said(diags, node: str) -> str:
+    """A node's last /diagnostics message and values, '-' if it said nothing."""
+    mine = [st for m in diags for st in m.status if st.name.endswith(node)]
+    return (f'{mine[-1].message}: ' + ', '.join(f'{kv.key}={kv.value}' for kv in mine[-1].values)) if mine else '-'
+
+
 def _why_not_valid(w, procs) -> str:
-    """What the estimator said: its last /diagnostics values and the last state, then the nodes' logs."""
+    """What the estimator and the driver said (last /diagnostics), the last state, who is on the hardware seam,
+    then the nodes' logs."""
     with w._lock:
-        diags = [st for m in w.messages['/diagnostics'] for st in m.status if st.name.endswith('estimator')]
+        diags = list(w.messages['/diagnostics'])
         last = w.messages['/winch/state'][-1] if w.messages['/winch/state'] else None
-    said = (f'{diags[-1].message}: ' + ', '.join(f'{kv.key}={kv.value}' for kv in diags[-1].values)) if diags else '-'
     state = (f'speed {last.cable_speed_mps:.3f} m/s, tension {last.tension_n:.1f} N, power {last.mech_power_w:.0f} W'
              if last else '-')
-    return (f'the estimate never became valid; estimator: {said}; last state: {state}\n'
+    return (f'the estimate never became valid; estimator: {_said(diags, "estimator")}; driver: '
+            f'{_said(diags, "winch_driver")}; last state: {state}\n'
+            f'{w.endpoints("/hw/encoder", "/hw/analog", "/hw/servo", "/winch/sensors")}\n'
             + '\n'.join(f'--- {p.name} (alive {p.alive()}):\n{p.output()[-1500:]}' for p in procs))
 
 

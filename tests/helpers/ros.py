@@ -78,6 +78,13 @@ class Watcher:
         return self.wait_for(lambda: name in [n for n, _ in self.node.get_node_names_and_namespaces()],
                              timeout_s)
 
+    def endpoints(self, *topics: str) -> str:
+        """Who publishes and subscribes each topic, as this node has discovered them (for failure messages)."""
+        def names(infos):
+            return ','.join(sorted(i.node_name for i in infos)) or 'none'
+        return '; '.join(f'{t}: pub {names(self.node.get_publishers_info_by_topic(t))} / sub '
+                         f'{names(self.node.get_subscriptions_info_by_topic(t))}' for t in topics)
+
     def call(self, srv_type, name: str, request, timeout_s: float = 5.0):
         """Calls name and waits for the answer. A read or a parameter set (repeating it changes
         nothing) is sent again every RESEND_S: wait_for_service says the client has discovered the

@@ -87,7 +87,8 @@ class Safety:
 
     @property
     def faults(self) -> int:
-        waiting = DEVICE_DETACHED if self.active and self.readings.analog_time is None else 0
+        r = self.readings   # no drive before the first analog reading and the first encoder position
+        waiting = DEVICE_DETACHED if self.active and (r.analog_time is None or r.encoder_time is None) else 0
         return self.latches.bits | waiting | (0 if self.gate.armed else NOT_ARMED)
 
     @property
@@ -99,6 +100,9 @@ class Safety:
             return 'inactive: outputs neutral'
         if self.readings.analog_time is None:
             return 'waiting for the first sensor readings: outputs neutral'
+        if self.readings.encoder_time is None:
+            return ('no encoder reading since activation: the cable length is unknown, outputs neutral '
+                    '(is the 1047 attached, or the sim publishing /hw/encoder?)')
         if not self.gate.armed:
             return self.latches.causes.get(NOT_ARMED, 'not armed: waiting for a WinchCommand with arm=true')
         return ''

@@ -30,6 +30,7 @@ from kite_sim.nodes.hw_messages import analog_msg, encoder_msg, position_msg
 from kite_sim.nodes.scheduling import ask_cpu
 from kite_sim.nodes.step_schedule import StepSchedule
 from kite_sim.nodes.truth_msg import fill_truth, set_received_pulses
+from kite_sim.position_reports import PositionReports
 from kite_sim.sabertooth import check_pulse
 
 SPECS = [
@@ -64,7 +65,6 @@ SPECS = [
               'the controller takes over the start the batch runner simulates'),
 ]
 NEUTRAL_TOLERANCE_US = 0.5   # a main pulse further than this from 1500 us is a drive command
-HELD_REPORT_PERIOD_S = 0.1   # position reports while the airborne start is held
 
 
 def _load_plant(scenario: str, overrides, airborne: bool, home):
@@ -91,8 +91,7 @@ class SimNode(Node):
         self._servo: Optional[HwServo] = None
         self._servo_rx_s = -math.inf
         self._winch_held = False    # airborne start: winch locked until the controller drives it
-        self._encoder_seen = False  # position reports until the first encoder event
-        self._held_report_s = -math.inf
+        self._reports = PositionReports()
         self._counts = {'encoder': 0, 'analog': 0, 'analog_withheld': 0, 'truth': 0, 'servo': 0, 'servo_refused': 0,
                         'resets': 0}
         self._start_s = time.monotonic()
@@ -127,7 +126,7 @@ class SimNode(Node):
         self.plant, self.load_error, self._faults = plant, '', 0
         # airborne start: the flight waits for the controller's first drive pulse (why: docs/sim.md, start_airborne)
         self._winch_held = bool(self.p['start_airborne'] or plant.scenario.raw['sim']['start'] == 'airborne')
-        self._encoder_seen = False
+        self._reports.reset()
         plant.lock_winch(self._winch_held)
         if self._winch_held:
             self.get_logger().info('airborne start: flight held (winch locked) until the first engaged, '
@@ -173,14 +172,12 @@ class SimNode(Node):
             # skipped periods are stepped too, so simulated time keeps up with the wall clock
             if not self._winch_held:
                 self.plant.step(verdict.periods * self.p['step_period_s'])
-                self._publish_encoder()   # first: a position report carries the step's end time, its events earlier
-                # a still drum sends no events, but the 1047 gives its position on attach: until the first event
-                if not self._encoder_seen and now - self._held_report_s >= HELD_REPORT_PERIOD_S:
-                    self._report_position(now)
+                if self._publish_encoder():   # first: a position report carries the step's end time
+                    self._reports.events_published(now)
             else:   # held: the world waits, its clock runs (device times keep rising, as on a still winch)
                 self.plant.t += verdict.periods * self.p['step_period_s']
-                if now - self._held_report_s >= HELD_REPORT_PERIOD_S:
-                    self._report_position(now)
+            if self._reports.due(now, self._winch_held, self._driven(now)):
+                self._report_position()
         except (ValueError, ArithmeticError) as exc:  # the model left its validity: stop, say why, await reset
             self.load_error = f'plant stopped at t = {self.plant.t:.3f} s: {exc}'
             self.get_logger().error(f'{self.load_error}; /sim/reset restarts the scenario')
@@ -201,29 +198,32 @@ class SimNode(Node):
         else:
             self.plant.set_pulses(None, None)  # the Sabertooth's R/C timeout stops the motors
 
-    def _report_position(self, now: float) -> None:
-        """A held or still winch sends no encoder events; the 1047 still reports its position on attach, so the
-        driver (and the estimator's cable length) know where the drum is: a zero-change event at 10 Hz while held
-        or until the first real event."""
-        self._held_report_s = now
+    def _driven(self, now: float) -> bool:
+        """Fresh, engaged pulses with the main drive off neutral."""
+        s = self._servo
+        return (s is not None and s.engaged and now - self._servo_rx_s <= self.p['pulse_timeout_s']
+                and abs(s.main_pulse_us - 1500.0) > NEUTRAL_TOLERANCE_US)
+
+    def _report_position(self) -> None:
+        """A zero-change event with the drum's position (position_reports.py says when and why)."""
         enc = self.plant.encoder
         if enc.dropout:
             return
-        self.pub_encoder.publish(position_msg(self._header(), enc.reported, HELD_REPORT_PERIOD_S,
+        self.pub_encoder.publish(position_msg(self._header(), enc.reported, self._reports.period_s,
                                               self.plant.t))   # the (held) device time
 
     def _header(self) -> Header:
         return Header(stamp=self.get_clock().now().to_msg(), frame_id='winch')
 
-    def _publish_encoder(self) -> None:
+    def _publish_encoder(self) -> bool:
         events = self.plant.encoder_events()
         if not events:
-            return
-        self._encoder_seen = True
+            return False
         header = self._header()
         for ev in events:
             self.pub_encoder.publish(encoder_msg(header, ev))
         self._counts['encoder'] += len(events)
+        return True
 
     def _on_analog(self) -> None:
         if self.plant is None:
