@@ -7,6 +7,7 @@ refuse an invalid one with the reason, and on E-STOP the simulator must see neut
 200 ms; a request without the token to the network-bound console is refused.
 """
 import json
+import math
 import os
 import socket
 import sys
@@ -17,6 +18,7 @@ import urllib.request
 import pytest
 from rcl_interfaces.srv import GetParameters
 
+from kite_common.timeutil import stamp_to_s as stamp_s
 from kite_interfaces.msg import HwServo, OperatorCommand, SimTruth, WinchState
 
 from helpers.procs import Proc, start_node, wait_for
@@ -56,19 +58,25 @@ class Graph:
     def __init__(self):
         self.procs = []
         self.watcher = Watcher('console_e2e_watcher')
-        self.servo = []     # (wall time, main, storage, engaged)
+        self.servo = []     # (wall time of arrival, main, storage, engaged)
         self.truth = []
+        self.servo_at = []  # (the driver's stamp: when it wrote the frame, main, storage, engaged)
+        self.truth_at = []  # (the sim's stamp: when it had these pulses, main, storage, engaged)
         n = self.watcher.node
-        n.create_subscription(HwServo, '/hw/servo', lambda m: self.servo.append(
-            (time.time(), m.main_pulse_us, m.storage_pulse_us, m.engaged)), 50)
+        n.create_subscription(HwServo, '/hw/servo', self._on_servo, 50)
         self.events = []    # (wall time, SimTruth.events)
         n.create_subscription(SimTruth, '/sim/truth', self._on_truth, 50)
         self.watcher.subscribe(OperatorCommand, '/console/commands')
         self.watcher.subscribe(WinchState, '/winch/state', keep=50)
         self.driver_kind = 'real'
 
+    def _on_servo(self, m):
+        self.servo.append((time.time(), m.main_pulse_us, m.storage_pulse_us, m.engaged))
+        self.servo_at.append((stamp_s(m.header.stamp), m.main_pulse_us, m.storage_pulse_us, m.engaged))
+
     def _on_truth(self, m):
         self.truth.append((time.time(), m.main_pulse_us, m.storage_pulse_us, m.pulses_engaged))
+        self.truth_at.append((stamp_s(m.header.stamp), m.main_pulse_us, m.storage_pulse_us, m.pulses_engaged))
         self.events.append((time.time(), m.events))
 
     def released(self, since: float = 0.0) -> bool:
@@ -266,13 +274,17 @@ def test_estop_makes_the_simulator_see_neutral_pulses_and_they_stay(graph, page)
     def first_neutral(samples):
         after = [s for s in samples if s[0] >= pressed]
         return next((s[0] for s in after if neutral(*s[1:])), None)
-    assert graph.watcher.wait_for(lambda: first_neutral(graph.servo) and first_neutral(graph.truth), 5)
-    servo_ms = (first_neutral(graph.servo) - pressed) * 1000
-    truth_ms = (first_neutral(graph.truth) - pressed) * 1000
-    print(f'e-stop -> neutral /hw/servo {servo_ms:.0f} ms, /sim/truth {truth_ms:.0f} ms ({graph.driver_kind} driver)')
-    # the 200 ms target is bench_estop's (p50/p99 over 100 presses, docs/perf/console.md): here the behaviour, with
-    # a deadline a loaded machine meets (make test saw 263 ms once, bench_estop's worst under load 465 ms)
-    assert servo_ms < 1000 and truth_ms < 1000, (servo_ms, truth_ms)
+    assert graph.watcher.wait_for(lambda: first_neutral(graph.servo_at) and first_neutral(graph.truth_at), 5)
+    # the bound is on the stamps of the driver (neutral frame written) and of the sim (neutral pulses received),
+    # on the same system clock as the page's press: when the winch saw it, not when this test's thread got round
+    # to the message (arrival times, printed beside, carry the test process's own delay)
+    servo_ms = (first_neutral(graph.servo_at) - pressed) * 1000
+    truth_ms = (first_neutral(graph.truth_at) - pressed) * 1000
+    arrivals = [(first_neutral(x) or math.nan) - pressed for x in (graph.servo, graph.truth)]
+    said = (f'e-stop -> neutral frame written {servo_ms:.0f} ms, pulses at the sim {truth_ms:.0f} ms; arrived here '
+            f'{arrivals[0] * 1000:.0f} / {arrivals[1] * 1000:.0f} ms ({graph.driver_kind} driver)')
+    print(said)
+    assert servo_ms <= 200 and truth_ms <= 200, said
     # stays neutral
     time.sleep(0.5)   # let more frames arrive; the check below is on their content, not on timing
     settled = first_neutral(graph.servo)
