@@ -25,17 +25,25 @@ def _said(diags, node: str) -> str:
     return (f'{mine[-1].message}: ' + ', '.join(f'{kv.key}={kv.value}' for kv in mine[-1].values)) if mine else '-'
 
 
+def _longest_gap(times) -> float:
+    return max((b - a for a, b in zip(times, times[1:], strict=False)), default=float('nan'))
+
+
 def _why_not_valid(w, procs) -> str:
     """What the estimator and the driver said (last /diagnostics), the last state, who is on the hardware seam,
     then the nodes' logs."""
     with w._lock:
         diags = list(w.messages['/diagnostics'])
         last = w.messages['/winch/state'][-1] if w.messages['/winch/state'] else None
+        analog = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in w.messages['/hw/analog']]
+        arrived = list(w.arrivals['/hw/analog'])
+    gaps = (f'/hw/analog: {len(analog)} readings, the longest gap {_longest_gap(analog):.3f} s between the sim\'s '
+            f'stamps, {_longest_gap(arrived):.3f} s between arrivals here')
     state = (f'speed {last.cable_speed_mps:.3f} m/s, tension {last.tension_n:.1f} N, power {last.mech_power_w:.0f} W'
              if last else '-')
     return (f'the estimate never became valid; estimator: {_said(diags, "estimator")}; driver: '
-            f'{_said(diags, "winch_driver")}; last state: {state}\n'
-            f'{w.endpoints("/hw/encoder", "/hw/analog", "/hw/servo", "/winch/sensors")}\n'
+            f'{_said(diags, "winch_driver")}; sim: {_said(diags, "/sim")}; last state: {state}\n'
+            f'{gaps}\n{w.endpoints("/hw/encoder", "/hw/analog", "/hw/servo", "/winch/sensors")}\n'
             + '\n'.join(f'--- {p.name} (alive {p.alive()}):\n{p.output()[-1500:]}' for p in procs))
 
 
@@ -43,7 +51,7 @@ def _one_startup(index: int):
     from diagnostic_msgs.msg import DiagnosticArray
 
     from kite_common.qos import STREAM
-    from kite_interfaces.msg import WinchState
+    from kite_interfaces.msg import HwAnalog, WinchState
 
     from helpers.procs import start_node
     from helpers.ros import Watcher
@@ -53,6 +61,7 @@ def _one_startup(index: int):
     w = Watcher(f'startup_watcher_{index}')
     w.subscribe(WinchState, '/winch/state', STREAM, keep=5000)
     w.subscribe(DiagnosticArray, '/diagnostics', keep=200)
+    w.subscribe(HwAnalog, '/hw/analog', STREAM, keep=20000)
     procs = []
     try:
         procs.append(start_node('kite_sim', 'sim', '-p', 'start_airborne:=true',
@@ -72,9 +81,12 @@ def _one_startup(index: int):
             states = list(w.messages['/winch/state'])
         return states
     finally:
+        # the watcher goes first: deleting its writers while the killed nodes' leases expire can deadlock Fast DDS
+        # (eProsima/Fast-DDS#6502: unregister_timer against check_remote_participant_liveliness; seen here in the
+        # soak: the test process stuck in Watcher.close, in Fast DDS, after the nodes were stopped)
+        w.close()
         for p in reversed(procs):
             p.stop(8)
-        w.close()
 
 
 def _check(states):

@@ -156,6 +156,7 @@ class DriverCore:
 
     def frame(self) -> Outputs:
         """One servo frame: run a jog, check the timeouts, compute the pulses, write them."""
+        self.backend.poll()   # the timeouts judge the newest reading that has arrived
         with self.lock:
             t = self.clock()
             done = self.jogs.step(t)
@@ -209,6 +210,7 @@ class DriverCore:
 
     def check(self) -> bool:
         """Between frames: run the timeouts; on a new fault go neutral now. True if one was found."""
+        self.backend.poll()
         with self.lock:
             self.safety.check_timeouts(self.clock())
             news = self._neutral_if_new_faults()

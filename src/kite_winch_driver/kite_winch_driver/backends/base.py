@@ -78,6 +78,11 @@ class Backend(ABC):
     def close(self) -> None:
         """Release the devices (outputs disengaged); never raises."""
 
+    def poll(self) -> None:
+        """Hand the sink the readings that have arrived but not been handed over yet, before a timeout is judged.
+        Nothing to do where readings come on the device library's own threads (the Phidgets)."""
+        return None
+
     def read(self) -> SensorSnapshot:
         return self.snapshot
 

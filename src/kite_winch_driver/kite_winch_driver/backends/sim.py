@@ -14,11 +14,14 @@ from typing import Any, Mapping, Optional
 
 from rclpy.duration import Duration
 
+from kite_common.drain import drain
 from kite_common.params import ParamSpec
 from kite_common.qos import STREAM
 from kite_interfaces.msg import HwAnalog, HwEncoder, HwServo
 from kite_model.rc_pulse import NEUTRAL_US
 from kite_winch_driver.backends.base import Backend, BackendError, SensorSink
+
+POLL_LIMIT = 500   # the seam's queue depth (kite_common.qos.STREAM)
 
 
 class SimBackend(Backend):
@@ -46,6 +49,13 @@ class SimBackend(Backend):
         self._pub = node.create_publisher(HwServo, settings['sim_servo_topic'], STREAM)
         self._subs = [node.create_subscription(HwEncoder, settings['sim_encoder_topic'], self._on_encoder, STREAM),
                       node.create_subscription(HwAnalog, settings['sim_analog_topic'], self._on_analog, STREAM)]
+
+    def poll(self) -> None:
+        """The readings queued on our subscriptions, now: after a stall of the executor its timers run before its
+        subscriptions, and a timeout judged then would call a seam silent whose readings are waiting here."""
+        for sub, handle in zip(self._subs, (self._on_encoder, self._on_analog), strict=False):
+            for msg, _info in drain(sub, raw=False, limit=POLL_LIMIT):
+                handle(msg)
 
     def _reading_time(self, stamp) -> Optional[float]:
         """The sim's stamp (when it took the reading, ROS clock) on our monotonic clock; None if unstamped."""
