@@ -8,6 +8,7 @@ import time
 
 import pytest
 
+from kite_common.timeutil import stamp_to_s
 from kite_control.estimation.energy import MECH_POWER_BOUND_W
 
 WATCH_S = 4.0      # after the first valid /winch/state: the start-up transient the issue saw lasted 0.3 s
@@ -35,7 +36,7 @@ def _why_not_valid(w, procs) -> str:
     with w._lock:
         diags = list(w.messages['/diagnostics'])
         last = w.messages['/winch/state'][-1] if w.messages['/winch/state'] else None
-        analog = [m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in w.messages['/hw/analog']]
+        analog = [stamp_to_s(m.header.stamp) for m in w.messages['/hw/analog']]
         arrived = list(w.arrivals['/hw/analog'])
     gaps = (f'/hw/analog: {len(analog)} readings, the longest gap {_longest_gap(analog):.3f} s between the sim\'s '
             f'stamps, {_longest_gap(arrived):.3f} s between arrivals here')
@@ -81,9 +82,7 @@ def _one_startup(index: int):
             states = list(w.messages['/winch/state'])
         return states
     finally:
-        # the watcher goes first: deleting its writers while the killed nodes' leases expire can deadlock Fast DDS
-        # (eProsima/Fast-DDS#6502: unregister_timer against check_remote_participant_liveliness; seen here in the
-        # soak: the test process stuck in Watcher.close, in Fast DDS, after the nodes were stopped)
+        # watcher first: deleting its writers while stopped nodes drop out can deadlock Fast DDS (docs/reliability.md)
         w.close()
         for p in reversed(procs):
             p.stop(8)

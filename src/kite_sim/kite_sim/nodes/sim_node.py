@@ -25,6 +25,7 @@ from kite_common.params import ParamSpec
 from kite_common.qos import STREAM
 from kite_interfaces.msg import HwAnalog, HwEncoder, HwServo, SimTruth
 from kite_interfaces.srv import SimFault
+from kite_model.rc_pulse import NEUTRAL_US
 from kite_sim.nodes import autopilot_link, fault_service
 from kite_sim.nodes.hw_messages import analog_msg, encoder_msg, position_msg
 from kite_sim.nodes.scheduling import ask_cpu
@@ -186,10 +187,19 @@ class SimNode(Node):
             return
         self.emulator.poll(now)
 
-    def _apply_pulses(self, now: float) -> None:
+    def _live_pulses(self, now: float) -> Optional[HwServo]:
+        """The last HwServo if it is engaged and fresh (else the Sabertooth's R/C timeout has stopped the motors)."""
         s = self._servo
-        if s is not None and s.engaged and now - self._servo_rx_s <= self.p['pulse_timeout_s']:
-            if self._winch_held and abs(s.main_pulse_us - 1500.0) > NEUTRAL_TOLERANCE_US:
+        return s if s is not None and s.engaged and now - self._servo_rx_s <= self.p['pulse_timeout_s'] else None
+
+    @staticmethod
+    def _off_neutral(s: HwServo) -> bool:
+        return abs(s.main_pulse_us - NEUTRAL_US) > NEUTRAL_TOLERANCE_US
+
+    def _apply_pulses(self, now: float) -> None:
+        s = self._live_pulses(now)
+        if s is not None:
+            if self._winch_held and self._off_neutral(s):
                 self._winch_held = False
                 self.plant.lock_winch(False)
                 self.get_logger().info(f'winch unlocked, flight released at t = {self.plant.t:.2f} s: first '
@@ -199,10 +209,8 @@ class SimNode(Node):
             self.plant.set_pulses(None, None)  # the Sabertooth's R/C timeout stops the motors
 
     def _driven(self, now: float) -> bool:
-        """Fresh, engaged pulses with the main drive off neutral."""
-        s = self._servo
-        return (s is not None and s.engaged and now - self._servo_rx_s <= self.p['pulse_timeout_s']
-                and abs(s.main_pulse_us - 1500.0) > NEUTRAL_TOLERANCE_US)
+        s = self._live_pulses(now)
+        return s is not None and self._off_neutral(s)
 
     def _report_position(self) -> None:
         """A zero-change event with the drum's position (position_reports.py says when and why)."""

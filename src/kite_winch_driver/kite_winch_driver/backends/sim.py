@@ -53,9 +53,9 @@ class SimBackend(Backend):
     def poll(self) -> None:
         """The readings queued on our subscriptions, now: after a stall of the executor its timers run before its
         subscriptions, and a timeout judged then would call a seam silent whose readings are waiting here."""
-        for sub, handle in zip(self._subs, (self._on_encoder, self._on_analog), strict=False):
+        for sub in self._subs:
             for msg, _info in drain(sub, raw=False, limit=POLL_LIMIT):
-                handle(msg)
+                sub.callback(msg)
 
     def _reading_time(self, stamp) -> Optional[float]:
         """The sim's stamp (when it took the reading, ROS clock) on our monotonic clock; None if unstamped."""
