@@ -234,7 +234,7 @@ class Plant:
             xn[S], xn[SD] = 0.0, max(xn[SD], 0.0)   # all cable wound in: the drum's end stop
         self.main_ch.update_heat(h, aux['im'])
         self.storage_ch.update_heat(h, aux['i_s'])
-        self.encoder.sample_step(t, x[S], t + h, xn[S], self.winch.k)
+        self.encoder.sample_step(t, x[S], t + h, xn[S], self.winch.k, x[SD], xn[SD])
         self.x, self.t, self._aux = xn, t + h, None
 
     def _clamp_ground_pitch(self, x: List[float]) -> None:
