@@ -141,3 +141,22 @@ def test_the_adaptive_reel_in_slows_as_the_tether_nears_the_vertical():
     mid = 0.5 * (a.reel_in_angle_full_rad + a.reel_in_angle_stop_rad)
     assert at(mid) == pytest.approx(0.5)
     assert at(0.0, link=False) == 1.0        # no telemetry: the speed loop alone
+
+
+def test_the_adaptive_reel_in_pitch_trim_moves_down_no_faster_than_it_can_move_up():
+    # the pull right after the brake (here 150 N against a 12 N target) must not wind the pitch to its floor
+    from kite_control.control.adaptive import AdaptivePolicy
+    from kite_control.control.settings import ControllerSettings
+    s = ControllerSettings()
+    a = s.adaptive
+    pol = AdaptivePolicy(a, s.winch, s.limits, s.cycle)
+    start = pol.pitch_in_rad
+    pol.trim_reel_in_pitch(150.0, None, 1.0)
+    down = start - pol.pitch_in_rad
+    assert down == pytest.approx(a.pitch_trim_rad_per_n_s * a.retrieve_tension_n)
+    pol.pitch_in_rad = start
+    pol.trim_reel_in_pitch(0.0, None, 1.0)              # slack: the fastest the trim can raise the pitch
+    assert pol.pitch_in_rad - start == pytest.approx(down)
+    pol.pitch_in_rad = start
+    pol.trim_reel_in_pitch(a.retrieve_tension_n + 5.0, None, 1.0)   # a small excess: proportional, as before
+    assert start - pol.pitch_in_rad == pytest.approx(a.pitch_trim_rad_per_n_s * 5.0)

@@ -108,7 +108,10 @@ class AdaptivePolicy:
         """Integral trim of the reel-in pitch: down while the tension is above its target, up while below
         (a spoiled wing that sinks faster than the drum reels in unloads the tether)."""
         s = self.s
-        self.pitch_in_rad -= s.pitch_trim_rad_per_n_s * (tension_n - s.retrieve_tension_n) * dt_s
+        # no faster down than up (the tension cannot sag below 0): the pull right after the brake would wind
+        # the pitch to its floor within a second, and the tether then goes slack
+        error_n = min(tension_n - s.retrieve_tension_n, s.retrieve_tension_n)
+        self.pitch_in_rad -= s.pitch_trim_rad_per_n_s * error_n * dt_s
         self.pitch_in_rad = max(s.pitch_min_rad, min(self.pitch_max_rad, self.pitch_in_rad))
         p = self.pitch_in_rad
         if glider is not None and glider.relative_altitude_m < s.min_altitude_m:
