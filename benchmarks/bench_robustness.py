@@ -121,7 +121,32 @@ def _summary_line(rows: list, doc: dict) -> str:
     by = {m: sum(r['safe'] for r in rows if r['mode'] == m) for m in MODES}
     return (f"{len(rows)} runs, {n_safe} safe (AUTO {by['auto']}, ADAPTIVE {by['adaptive']} of "
             f"{len(rows) // 2} each); wall {doc['wall_s']:.0f} s with {doc['jobs']} jobs, load "
-            f"{doc['load_average_before'][0]:.1f} before, {doc['load_average_after'][0]:.1f} after")
+            f"{doc['load_average_before'][0]:.1f} before, {doc['load_average_after'][0]:.1f} after\n\n"
+            + _issue_line(rows))
+
+
+def steady_wind_mps(case: str):
+    """The steady (or noisy, gusty) wind a case names; None for a ramp or a drop."""
+    m = re.search(r'(?:^|, )(\d+(?:\.\d+)?) m/s(?:,|$)', case)
+    return float(m.group(1)) if m else None
+
+
+def _issue_line(rows: list) -> str:
+    """Issue 18's counts: ADAPTIVE's crashes, positive power from 18 m/s, >= 1.5x AUTO where AUTO generates,
+    slack <= 0.5 s per 600 s; AUTO's crashes."""
+    ok = [r for r in rows if 'error' not in r]
+    ad = [r for r in ok if r['mode'] == 'adaptive']
+    from18 = [r for r in ad if (steady_wind_mps(r['case']) or 99.0) >= 18.0]
+    auto = {(r['case'], r['estimator']): r for r in ok if r['mode'] == 'auto'}
+    paired = [(r, auto[(r['case'], r['estimator'])]) for r in ad if (r['case'], r['estimator']) in auto]
+    gen = [(r, a) for r, a in paired if a['mean_elec_power_w'] > 0.0]
+    return (f"ADAPTIVE: {sum(r['crashed'] for r in ad)} of {len(ad)} crash, positive power in "
+            f"{sum(r['mean_elec_power_w'] > 0.0 for r in from18)} of {len(from18)} cells from 18 m/s, "
+            f">= 1.5x AUTO in {sum(r['mean_elec_power_w'] >= 1.5 * a['mean_elec_power_w'] for r, a in gen)} of "
+            f"{len(gen)} where AUTO generates, slack <= 0.5 s per 600 s in "
+            f"{sum(r['slack_per_600s'] <= 0.5 for r in ad)} of {len(ad)}; AUTO: "
+            f"{sum(a['crashed'] for a in auto.values())} of {len(auto)} crash, slack <= 0.5 s per 600 s in "
+            f"{sum(a['slack_per_600s'] <= 0.5 for a in auto.values())}")
 
 
 def figure(rows: list) -> None:
@@ -171,7 +196,14 @@ def main() -> int:
     ap.add_argument('--only', default='', help='only the cases whose label contains this')
     ap.add_argument('--out', default='docs/benchmarks/robustness.json')
     ap.add_argument('--scheduler', default='', help='a Dask scheduler address (default: a local cluster)')
+    ap.add_argument('--from-json', default='', help='rewrite the table and the figure from this JSON, no runs')
     a = ap.parse_args()
+    if a.from_json:
+        doc = json.load(open(a.from_json, encoding='utf-8'))
+        write_table(doc['rows'], doc)
+        figure(doc['rows'])
+        print(_summary_line(doc['rows'], doc))
+        return 0
     t0, load_before = time.perf_counter(), os.getloadavg()
     rows = run_all(jobs(a.only), a.jobs, a.scheduler)
     doc = {'what': 'robustness matrix (kite sim): AUTO and ADAPTIVE x lag and Kalman over winds, gusts, ramps, '
