@@ -160,3 +160,35 @@ def test_the_adaptive_reel_in_pitch_trim_moves_down_no_faster_than_it_can_move_u
     pol.pitch_in_rad = start
     pol.trim_reel_in_pitch(a.retrieve_tension_n + 5.0, None, 1.0)   # a small excess: proportional, as before
     assert start - pol.pitch_in_rad == pytest.approx(a.pitch_trim_rad_per_n_s * 5.0)
+
+
+def test_the_reel_in_tension_spread_learns_the_swings_after_the_brake_and_keeps_them_across_reel_ins():
+    from kite_control.control.tension_spread import SETTLE_S, TensionSpread
+    sp, dt = TensionSpread(), 0.02
+    for i in range(int(SETTLE_S / dt) - 1):          # the brake's fall from 150 N: not the wind's spread
+        sp.update(150.0 - 60.0 * i * dt, dt)
+    assert sp.spread_n == 0.0
+    for i in range(3000):                             # then +-8 N swings at 2 Hz about 12 N
+        sp.update(12.0 + 8.0 * math.sin(2 * math.pi * 2.0 * i * dt), dt)
+    assert 8.0 / math.sqrt(2) * 0.8 < sp.spread_n < 8.0 / math.sqrt(2) * 1.2
+    learned = sp.spread_n
+    sp.start()                                        # the next reel-in starts from what was learned
+    assert sp.spread_n == learned
+    steady = TensionSpread()
+    for _ in range(3000):
+        steady.update(12.0, dt)
+    assert steady.spread_n == 0.0
+
+
+def test_the_adaptive_reel_in_target_keeps_a_margin_of_the_tension_spread():
+    from kite_control.control.adaptive import AdaptivePolicy
+    from kite_control.control.settings import ControllerSettings
+    s = ControllerSettings()
+    a = s.adaptive
+    pol = AdaptivePolicy(a, s.winch, s.limits, s.cycle)
+    assert pol.retrieve_tension_n() == a.retrieve_tension_n        # nothing learned: the set-point
+    pol.spread.var_n2 = 5.0 ** 2
+    assert pol.retrieve_tension_n() == pytest.approx(a.retrieve_tension_n + a.retrieve_margin_sigmas * 5.0)
+    start = pol.pitch_in_rad
+    pol.trim_reel_in_pitch(a.retrieve_tension_n, None, 0.02)       # at the bare set-point: below the target
+    assert pol.pitch_in_rad > start                                # so the pitch comes up

@@ -27,6 +27,7 @@ from typing import Optional
 from kite_control.control.glider import GliderInfo
 from kite_control.control.pi import PI
 from kite_control.control.settings import AdaptiveSettings, CycleSettings, LimitSettings
+from kite_control.control.tension_spread import TensionSpread
 from kite_model.winch_settings import WinchSettings
 
 WIND_REF_MPS = 22.0   # the schedules' reference wind (the thesis's baseline)
@@ -69,10 +70,16 @@ class AdaptivePolicy:
                                adaptive.min_current_a, adaptive.reel_in_current_max_a)
         self.pitch_in_rad = adaptive.pitch_retrieve_rad
         self.target_speed_mps = 0.0
+        self.spread = TensionSpread()
 
     def start_phase(self) -> None:
-        """Every phase change restarts the speed loop (10.3.3); the learned reel-in pitch is kept."""
+        """Every phase change restarts the speed loop (10.3.3); the learned reel-in pitch and spread are kept."""
         self.reel_in_loop.reset(self.s.min_current_a)
+        self.spread.start()
+
+    def retrieve_tension_n(self) -> float:
+        """The reel-in tension target: the set-point plus a margin of the tension's own spread (turbulence)."""
+        return self.s.retrieve_tension_n + self.s.retrieve_margin_sigmas * self.spread.spread_n
 
     def reel_out_current_a(self, cable_speed_mps: float) -> float:
         """|i| = c v^2 / (k K_t) (eq 3.24 at steady speed): the tension-speed law that holds Loyd's ratio in any
@@ -108,9 +115,11 @@ class AdaptivePolicy:
         """Integral trim of the reel-in pitch: down while the tension is above its target, up while below
         (a spoiled wing that sinks faster than the drum reels in unloads the tether)."""
         s = self.s
+        self.spread.update(tension_n, dt_s)
+        target_n = self.retrieve_tension_n()
         # no faster down than up (the tension cannot sag below 0): the pull right after the brake would wind
         # the pitch to its floor within a second, and the tether then goes slack
-        error_n = min(tension_n - s.retrieve_tension_n, s.retrieve_tension_n)
+        error_n = min(tension_n - target_n, target_n)
         self.pitch_in_rad -= s.pitch_trim_rad_per_n_s * error_n * dt_s
         self.pitch_in_rad = max(s.pitch_min_rad, min(self.pitch_max_rad, self.pitch_in_rad))
         p = self.pitch_in_rad

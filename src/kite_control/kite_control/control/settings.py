@@ -133,6 +133,8 @@ class AdaptiveSettings:      # adaptive.py
     pitch_trim_rad_per_n_s: float = setting(0.003, 'reel-in pitch trim per N of tension error per second, '
                                             'rad/(N*s)', 0.0, 0.1)
     retrieve_tension_n: float = setting(12.0, 'reel-in tension target of the pitch trim, N', 0.0, 500.0)
+    retrieve_margin_sigmas: float = setting(1.5, 'the reel-in target is raised by this many standard deviations of '
+                                            'the reel-in tension (turbulence: a swing below 0 is slack)', 0.0, 10.0)
     pitch_rate_rad_per_s: float = setting(0.1, 'pitch set-point slew rate limit, rad/s (a step from 20 deg down '
                                           'drops the tether slack)', 0.01, 10.0)
     brake_speed_mps: float = setting(-0.5, 'the reel-in starts at the peak current (through zero speed) until the '
