@@ -1,6 +1,7 @@
 """The full graph as separate processes (sim, winch_driver with the sim backend, estimator, controller,
 mavlink_bridge) over DDS and MAVLink/UDP: AUTO at 22 m/s generates net positive electrical energy over
-at least 5 cycles. About 3 minutes of real time (six ~29 s cycles and the start), in `make test`.
+at least 5 cycles. About 3 minutes of real time (six ~29 s cycles and the start), in `make test`; the same
+for ADAPTIVE with the Kalman estimator (six ~24 s cycles) in `make soak`.
 
 Figures (cycles, energy per cycle, mean electrical power, faults, peak true current, the moment the
 sim unlocked the winch) are printed and, when $KITE_FULL_GRAPH_JSON names a file, written there as JSON
@@ -22,7 +23,25 @@ CYCLES_WANTED = 6  # the first cycle starts off the relay (the airborne start at
 DRIVER_SELF_CLEARING = 1 | 256   # COMMAND_STALE, NOT_ARMED: the controller re-arms those itself
 
 
+# a short relay (95..115 m) so six cycles fit in a few minutes
+RELAY = ('-p', 'cycle.cable_min_m:=95.0', '-p', 'cycle.cable_max_m:=115.0')
+
+
 def test_auto_generates_over_five_cycles_at_22_mps():
+    # the thesis's default set-points (deploy 20 A at 20 deg, retrieve 5 A at 1 deg; DESIGN.md 6), not
+    # thesis-6.4c's 3 A at -3 deg: there the glider dives in faster than the drum reels in, and the slack,
+    # taken up, snaps the current past the driver's 29 A (measured, docs/perf/controller_graph.md section 7)
+    _five_cycles('auto', 'lag', ('-p', 'cycle.deploy_current_a:=20.0', '-p', 'cycle.retrieve_current_a:=5.0',
+                                 '-p', 'cycle.pitch_deploy_rad:=0.349', '-p', 'cycle.pitch_retrieve_rad:=0.01745'))
+
+
+@pytest.mark.soak
+def test_adaptive_with_the_kalman_estimator_generates_over_five_cycles_at_22_mps():
+    # issue 18: ADAPTIVE on the nodes' default estimator, its own set-points, the same short relay
+    _five_cycles('adaptive', 'kalman', ('-p', 'adaptive.cable_max_m:=115.0'))
+
+
+def _five_cycles(mode: str, estimator: str, set_points: tuple) -> None:
     from kite_interfaces.msg import ControllerStatus, SimTruth, WinchSensors
     port = free_udp_port()
     procs = [
@@ -33,21 +52,16 @@ def test_auto_generates_over_five_cycles_at_22_mps():
         start_node('kite_sim', 'sim', '-p', 'scenario:=thesis-6.4c', '-p', 'start_airborne:=true',
                    '-p', "set:=['glider.airborne_length_m=80']", '-p', f'mavlink_url:=udpout:127.0.0.1:{port}'),
         start_node('kite_winch_driver', 'winch_driver', '-p', 'backend:=sim'),
-        start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', f'winch.gear_ratio:={GEAR}'),
+        start_node('kite_control', 'estimator', '-p', f'estimator:={estimator}', '-p', f'winch.gear_ratio:={GEAR}'),
         start_node('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{port}'),
-        # a short relay (95..115 m) so six cycles fit in a few minutes; the thesis's default set-points (deploy 20 A
-        # at 20 deg, retrieve 5 A at 1 deg; DESIGN.md 6), not thesis-6.4c's 3 A at -3 deg: there the glider
-        # dives in faster than the drum reels in, and the slack, taken up, snaps the current past the driver's
-        # 29 A (measured, docs/perf/controller_graph.md section 7); no drum
-        start_node('kite_control', 'controller', '-p', 'start_mode:=auto', '-p', f'winch.gear_ratio:={GEAR}',
-                   '-p', 'cycle.cable_min_m:=95.0', '-p', 'cycle.cable_max_m:=115.0',
-                   '-p', 'cycle.deploy_current_a:=20.0', '-p', 'cycle.retrieve_current_a:=5.0',
-                   '-p', 'cycle.pitch_deploy_rad:=0.349', '-p', 'cycle.pitch_retrieve_rad:=0.01745', '-p',
-                   'cycle.storage_current_a:=0.0',
+        start_node('kite_control', 'controller', '-p', f'start_mode:={mode}', '-p', f'winch.gear_ratio:={GEAR}',
+                   *RELAY, *set_points, '-p', 'cycle.storage_current_a:=0.0',   # no drum
                    '-p', 'reactions.estimate_timeout_s:=1.5'),   # a loaded test machine
     ]
+    expected_mode = ControllerStatus.MODE_AUTO if mode == 'auto' else ControllerStatus.MODE_ADAPTIVE
     seen = {'faults': 0, 'fault_times': [], 'attached': False, 'startup_flags': 0, 'max_true_current_a': 0.0,
-            'first_drive_t': None, 'fault_modes': [], 'trip_trace': None, 'phase': 0}
+            'first_drive_t': None, 'fault_modes': [], 'trip_trace': None, 'phase': 0, 'reason': None,
+            'transitions': []}
     # the last 2 s of truth and raw readings, frozen at the first driver fault: what led to the trip
     truth_ring, raw_ring = deque(maxlen=200), deque(maxlen=250)
     lock = threading.Lock()
@@ -84,6 +98,9 @@ def test_auto_generates_over_five_cycles_at_22_mps():
 
     def on_status(msg):
         seen['phase'] = msg.phase
+        if msg.last_transition_reason != seen['reason']:      # the controller's story, for a failure's reader
+            seen['reason'] = msg.last_transition_reason
+            seen['transitions'].append((round(time.monotonic() - t0, 2), msg.mode_name, msg.last_transition_reason))
         if msg.mode == ControllerStatus.MODE_FAULT and not seen['fault_modes']:
             seen['fault_modes'].append(msg.last_transition_reason)
 
@@ -115,14 +132,17 @@ def test_auto_generates_over_five_cycles_at_22_mps():
             'driver_startup_flags': seen['startup_flags'],
             'controller_fault': seen['fault_modes'], 'max_true_main_current_a': round(seen['max_true_current_a'], 1),
             'first_drive_pulse_sim_t_s': seen['first_drive_t'], 'load_average_end': os.getloadavg()[0],
-            'trip_trace': seen['trip_trace'],
+            'trip_trace': seen['trip_trace'], 'transitions': seen['transitions'][-40:],
         }
+        figures.update(mode=mode, estimator=estimator)
         print('full graph figures:', json.dumps(figures))
         if os.environ.get('KITE_FULL_GRAPH_JSON'):
             with open(os.environ['KITE_FULL_GRAPH_JSON'], 'w') as f:
                 json.dump(figures, f, indent=1)
+        if not (done and st is not None and st.mode == expected_mode):
+            print(logs)    # pytest cuts an assertion's message short: the nodes' logs whole
         assert done and st is not None, (st, logs)
-        assert st.mode == ControllerStatus.MODE_AUTO, (st.last_transition_reason, figures, logs)
+        assert st.mode == expected_mode, (st.last_transition_reason, figures, logs)
         assert len(cycles) >= 5, figures
         assert energy > 0.0, figures
         # the driver never tripped on anything but its self-clearing watchdog latch / not-armed hold
