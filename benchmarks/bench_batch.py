@@ -70,7 +70,8 @@ def run_case(src: Path, scenario: str, overrides, duration: float, trace: bool =
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--baseline', default='6aa9b5d', help='the older commit measured beside HEAD (the same model and laws: 6aa9b5d)')
+    ap.add_argument('--baseline', default='6aa9b5d',
+                    help='the older commit measured beside HEAD (one with the same model and laws: identity check)')
     ap.add_argument('--repeats', type=int, default=3, help='runs of each case per tree (best CPU kept)')
     ap.add_argument('--out', default=str(ROOT / 'docs' / 'benchmarks' / 'batch.json'))
     ap.add_argument('--page', default=str(ROOT / 'docs' / 'perf' / 'batch.md'), help="the table ('' for none)")

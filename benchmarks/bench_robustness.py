@@ -136,7 +136,8 @@ def _issue_line(rows: list) -> str:
     slack <= 0.5 s per 600 s; AUTO's crashes."""
     ok = [r for r in rows if 'error' not in r]
     ad = [r for r in ok if r['mode'] == 'adaptive']
-    from18 = [r for r in ad if (steady_wind_mps(r['case']) or 99.0) >= 18.0]
+    winds = {r['case']: steady_wind_mps(r['case']) for r in ad}
+    from18 = [r for r in ad if winds[r['case']] is None or winds[r['case']] >= 18.0]
     auto = {(r['case'], r['estimator']): r for r in ok if r['mode'] == 'auto'}
     paired = [(r, auto[(r['case'], r['estimator'])]) for r in ad if (r['case'], r['estimator']) in auto]
     gen = [(r, a) for r, a in paired if a['mean_elec_power_w'] > 0.0]

@@ -38,23 +38,17 @@ def test_plant_encoder_events_never_closer_than_8ms_and_track_the_cable():
     assert abs(events[-1].position - expected) < 4096 * plant.winch.k * 0.004 / (2 * math.pi) + 2
 
 
-def _grid_positions(v0=None, v1=None):
-    """Counts on the 8 ms grid inside one 20 ms step of a drum decelerating at 5 m/s^2 from 1 m/s."""
-    enc, k, h, acc = Encoder(), 160.0, 0.02, -5.0
-    enc.reset_to(0.0, 0.0)
-    s1 = 1.0 * h + 0.5 * acc * h * h
-    enc.sample_step(0.0, 0.0, h, s1, k, v0, v1)
-    truth = [counts_from_angle(k * (1.0 * t + 0.5 * acc * t * t)) for t in (0.008, 0.016)]
-    return [e.position for e in enc.take()], truth
-
-
 def test_encoder_counts_inside_a_step_follow_the_curved_path_when_the_end_speeds_are_given():
-    # a straight line between the step's ends makes the events' speed a staircase, one step long: a fast
-    # filter reads each stair as a tension swing (the closed-loop Kalman's 12 ms / 11.6 N on thesis-6.2)
-    cubic, truth = _grid_positions(1.0, 1.0 - 5.0 * 0.02)
-    assert cubic == truth                      # a cubic through both ends' speeds is exact on a parabola
-    line, _ = _grid_positions()
-    assert line != truth and abs(line[0] - truth[0]) > 20
+    # a drum decelerating at 5 m/s^2 from 1 m/s over one 20 ms step: a cubic through both ends' positions and
+    # speeds is exact on that parabola, where a straight line between the ends is off by tens of counts
+    enc, k, h, v0, acc = Encoder(), 160.0, 0.02, 1.0, -5.0
+    enc.reset_to(0.0, 0.0)
+    s1 = v0 * h + 0.5 * acc * h * h
+    enc.sample_step(0.0, 0.0, h, s1, k, v0, v0 + acc * h)
+    truth = [counts_from_angle(k * (v0 * t + 0.5 * acc * t * t)) for t in (0.008, 0.016)]
+    assert [e.position for e in enc.take()] == truth
+    line = counts_from_angle(k * s1 * 0.008 / h)
+    assert abs(line - truth[0]) > 20
 
 
 def test_encoder_dropout_fault_stops_events_and_recovery_reports_the_change():

@@ -73,22 +73,18 @@ class Encoder:
         return ev
 
     def sample_step(self, t0_s: float, s0_m: float, t1_s: float, s1_m: float, rad_per_m: float,
-                    v0_mps: Optional[float] = None, v1_mps: Optional[float] = None) -> None:
-        """Sample on the 8 ms grid within a step that paid the cable out from s0 to s1; the motor angle is
-        rad_per_m * s. Between the ends: a cubic through both ends' positions and speeds when given (a
-        straight line would give the events a staircase speed, a step long, that a fast filter reads as
-        a tension swing at every step), else a straight line."""
+                    v0_mps: float, v1_mps: float) -> None:
+        """Sample on the 8 ms grid within a step that paid the cable out from s0 to s1 at speeds v0, v1 at its
+        ends; the motor angle is rad_per_m * s. Between the ends a cubic through both positions and speeds (a
+        straight line gives the events a staircase speed that a fast filter reads as a tension swing)."""
         iv, h = self.interval_s, t1_s - t0_s
         n = math.floor(t0_s / iv + 1e-9) + 1
         while n * iv <= t1_s + 1e-9:
             tg = n * iv
             a = (tg - t0_s) / h
-            if v0_mps is None or v1_mps is None:
-                s = s0_m + a * (s1_m - s0_m)
-            else:   # cubic Hermite
-                a2, a3 = a * a, a * a * a
-                s = ((2 * a3 - 3 * a2 + 1) * s0_m + (a3 - 2 * a2 + a) * h * v0_mps + (3 * a2 - 2 * a3) * s1_m
-                     + (a3 - a2) * h * v1_mps)
+            a2, a3 = a * a, a * a * a      # cubic Hermite
+            s = ((2 * a3 - 3 * a2 + 1) * s0_m + (a3 - 2 * a2 + a) * h * v0_mps + (3 * a2 - 2 * a3) * s1_m
+                 + (a3 - a2) * h * v1_mps)
             self.sample(tg, rad_per_m * s)
             n += 1
 

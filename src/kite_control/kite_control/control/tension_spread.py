@@ -25,16 +25,15 @@ class TensionSpread:
         """A new reel-in: the mean starts again, the learned spread is kept."""
         self._mean, self._since_s = None, 0.0
 
-    def update(self, tension_n: float, dt_s: float) -> float:
-        """One reel-in tension sample; the spread (N) learned so far."""
+    def update(self, tension_n: float, dt_s: float) -> None:
+        """One reel-in tension sample."""
         self._since_s += dt_s
         if self._mean is None or self._since_s < SETTLE_S:
             self._mean = tension_n
-            return self.spread_n
+            return
         self._mean += (tension_n - self._mean) * min(1.0, dt_s / MEAN_TAU_S)
         d = tension_n - self._mean   # the raw estimate: the swings that go slack last 20-300 ms
         self.var_n2 += (d * d - self.var_n2) * min(1.0, dt_s / SPREAD_TAU_S)
-        return self.spread_n
 
     @property
     def spread_n(self) -> float:
