@@ -50,6 +50,16 @@ def test_rate_zero_never_waits_and_loop_repeats():
     assert clock.t == 100.0 and sent == [bytes([0]), bytes([1]), bytes([2])] * 3 and stats.loops >= 2
 
 
+def test_start_offset_skips_the_head_and_times_the_rest_from_its_first_message():
+    clock, sent = FakeTime(), []
+    player = Player(lambda m: sent.append((clock.t, m.data)), 1.0, now=clock.now, sleep=clock.sleep,
+                    start_offset_s=0.5)
+    stats = player.play(lambda: iter(_msgs([5.0, 5.2, 5.5, 6.0])))
+    assert sent == [(100.0, bytes([2])), (100.5, bytes([3]))] and stats.messages == 2
+    with pytest.raises(ValueError, match='start offset -1'):
+        Player(lambda m: None, start_offset_s=-1)
+
+
 def test_clock_advances_between_messages_and_never_goes_back():
     clock, ticks = FakeTime(), []
     player = Player(lambda m: None, 2.0, clock=ticks.append, clock_period_s=0.01, now=clock.now, sleep=clock.sleep)

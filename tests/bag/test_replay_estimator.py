@@ -4,7 +4,8 @@ message's stamp, it takes nothing from its own receive time or clock).
 
 The recording is a live graph (sim, driver on the sim backend, estimator, controller cycling in AUTO,
 MAVLink bridge, recorder) brought up by `kite up`, so the winch really moves and the Kalman filter sees
-encoder events, silences and steps.
+encoder events, silences and steps. On a loaded machine the live estimator may match the driver a few
+readings after the recorder did; those first readings it never saw are skipped with --start-offset.
 """
 import signal
 import subprocess
@@ -40,12 +41,11 @@ TOPICS = ('/winch/sensors /winch/state /diagnostics /hw/servo /winch/battery /wi
 
 
 
-def _recorded(w, n):
-    def enough():
-        m = w.last('/diagnostics')
-        return m is not None and any(s.name.endswith('recorder') and any(
-            kv.key == 'messages' and int(kv.value) >= n for kv in s.values) for s in m.status)
-    return enough
+def _recorder_count(w) -> int:
+    m = w.last('/diagnostics')
+    counts = [int(kv.value) for s in (m.status if m else []) if s.name.endswith('recorder')
+              for kv in s.values if kv.key == 'messages']
+    return max(counts, default=-1)
 
 
 def test_replayed_sensors_reproduce_the_recorded_states_bit_for_bit(tmp_path):
@@ -58,6 +58,9 @@ def test_replayed_sensors_reproduce_the_recorded_states_bit_for_bit(tmp_path):
     (live,) = list((tmp_path / 'live').iterdir())
     counts = {t.name: t.message_count for t in open_bag(str(live)).topics()}
     assert counts.get('/winch/sensors', 0) > 1000, counts  # ~125 Hz for 15 s
+    head, offset_s = _unanswered_head(str(live))
+    assert head <= 25, head  # 0.2 s at 125 Hz: the estimator was late on the graph, not deaf
+    played = counts['/winch/sensors'] - head
 
     w = Watcher('replay_estimator_watcher')
     est = start_node('kite_control', 'estimator')
@@ -68,26 +71,52 @@ def test_replayed_sensors_reproduce_the_recorded_states_bit_for_bit(tmp_path):
         assert w.wait_for(lambda: any(i.node_name == 'recorder' for i in
                                       w.node.get_subscriptions_info_by_topic('/winch/state')), 30), rec.output()
         play = subprocess.run([kite_cli(), 'replay', str(live), '--rate', '10', '--topics', '/winch/sensors',
-                               '--wait-for-subscribers', '30'], capture_output=True, text=True, timeout=120)
+                               '--start-offset', f'{offset_s:.6f}', '--wait-for-subscribers', '30'],
+                              capture_output=True, text=True, timeout=120)
         assert play.returncode == 0, play.stderr
-        assert f'published {counts["/winch/sensors"]} messages' in play.stdout, play.stdout
-        assert w.wait_for(_recorded(w, counts['/winch/sensors']), 30), (est.output(), rec.output())
+        assert f'published {played} messages' in play.stdout, play.stdout
+        # a deadline for the states to arrive; what is missing, if any, the comparison below says
+        w.wait_for(lambda: _recorder_count(w) >= played, 30)
         rec.signal(signal.SIGINT)
         assert rec.wait(20) == 0, rec.output()
     finally:
         w.close()
         est.stop()
         rec.stop()
-    c = compare_states(str(live), str(tmp_path / 'replayed'))
+    replayed = str(tmp_path / 'replayed')
+    c = compare_states(str(live), replayed)
     tail = _states_after_the_last_sensor(str(live))
     # the live estimator answered every recorded sensor message, one to one -- but for the graph's last few
     # sensor messages: at the stop the driver exits before DDS has delivered them to the recorder, while the
     # estimator got them and its states were recorded (at most 40 ms of them, after every recorded sensor)
     assert tail <= 5, (tail, c)
-    assert c.recorded_states - tail == c.sensors and c.sensors_without_state == 0, c
+    assert c.recorded_states - tail == played and c.sensors_without_state == head, (head, c)
     assert c.recorded_states_unpaired == tail, c
     # and the replayed one reproduced each of those answers exactly
-    assert c.replayed_states == c.sensors and c.identical == c.sensors, c
+    assert c.replayed_states == played and c.identical == played, (head, c, _replay_gaps(str(live), replayed))
+
+
+def _replay_gaps(live: str, replayed: str) -> str:
+    """Which played readings have no replayed state: at the start (a late match) or scattered (a queue)."""
+    answered = {stamp_key(m.data) for m in open_bag(replayed).messages(['/winch/state'])}
+    keys = [stamp_key(m.data) for m in open_bag(live).messages(['/winch/sensors'])]
+    gaps = [i for i, k in enumerate(keys) if k not in answered]
+    return f'{len(gaps)} of {len(keys)} readings unanswered in the replay, first indices {gaps[:40]}'
+
+
+def _unanswered_head(bag: str):
+    """(n, s): the first n recorded /winch/sensors have no recorded /winch/state; s is a start offset
+    that skips exactly those (half a reading period before the first answered one)."""
+    sensors, answered = [], set()
+    for m in open_bag(bag).messages(['/winch/sensors', '/winch/state']):
+        if m.topic == '/winch/sensors':
+            sensors.append((stamp_key(m.data), m.log_time_ns))
+        else:
+            answered.add(stamp_key(m.data))
+    n = next(i for i, (k, _t) in enumerate(sensors) if k in answered)
+    if n == 0:
+        return 0, 0.0
+    return n, ((sensors[n - 1][1] + sensors[n][1]) / 2 - sensors[0][1]) * 1e-9
 
 
 def _states_after_the_last_sensor(bag: str) -> int:

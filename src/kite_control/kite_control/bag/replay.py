@@ -1,5 +1,6 @@
 """Replay timing (plain Python): publish recorded messages with their original spacing scaled by
-1/rate (rate 0: as fast as possible), in recorded order, optionally looping and driving a clock."""
+1/rate (rate 0: as fast as possible), in recorded order, optionally from an offset into the bag, looping
+and driving a clock."""
 from __future__ import annotations
 
 import time
@@ -21,10 +22,13 @@ class Player:
     def __init__(self, publish: Callable[[BagMessage], None], rate: float = 1.0,
                  clock: Optional[Callable[[int], None]] = None, clock_period_s: float = 0.01,
                  now: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep,
-                 keep_going: Callable[[], bool] = lambda: True):
+                 keep_going: Callable[[], bool] = lambda: True, start_offset_s: float = 0.0):
         if rate < 0:
             raise ValueError(f'rate {rate} must be >= 0 (0: as fast as possible)')
+        if not start_offset_s >= 0:
+            raise ValueError(f'start offset {start_offset_s} s must be >= 0')
         self.publish, self.rate, self.clock = publish, rate, clock
+        self.start_offset_ns = int(round(start_offset_s * 1e9))
         self.clock_period_s = clock_period_s
         self.now, self.sleep, self.keep_going = now, sleep, keep_going
 
@@ -40,10 +44,13 @@ class Player:
                 self.clock(bag_t0_ns + int(elapsed * 1e9))
 
     def play_once(self, messages: Iterable[BagMessage], stats: ReplayStats) -> None:
-        wall0, t0 = self.now(), None
+        wall0, t0, first = self.now(), None, None
         for m in messages:
             if not self.keep_going():
                 return
+            first = m.log_time_ns if first is None else first
+            if m.log_time_ns < first + self.start_offset_ns:  # before the start offset: not played
+                continue
             if t0 is None:
                 t0 = m.log_time_ns
             offset_s = (m.log_time_ns - t0) * 1e-9

@@ -1,8 +1,9 @@
-"""`kite replay BAG [--rate R] [--topics ...] [--loop] [--clock]`: publish a recorded bag again.
+"""`kite replay BAG [--rate R] [--topics ...] [--start-offset S] [--loop] [--clock]`: publish a bag again.
 
 The serialized messages go out unchanged, on their recorded topics and types, with the recorded
-spacing divided by R (0: as fast as possible); --clock also publishes the bag's time on /clock
-(start the nodes with use_sim_time:=true). A truncated bag plays what is readable.
+spacing divided by R (0: as fast as possible), from S seconds after the first of them; --clock also
+publishes the bag's time on /clock (start the nodes with use_sim_time:=true). A truncated bag plays
+what is readable.
 """
 from __future__ import annotations
 
@@ -21,6 +22,8 @@ def add_replay_arguments(parser) -> None:
     parser.add_argument('bag', help='bag folder or .mcap file')
     parser.add_argument('--rate', type=float, default=1.0, help='speed factor R (0: as fast as possible)')
     parser.add_argument('--topics', nargs='+', default=None, help='only these topics')
+    parser.add_argument('--start-offset', type=float, default=0.0, metavar='S',
+                        help='skip the first S s of the played topics (from their first message)')
     parser.add_argument('--loop', action='store_true', help='start again at the end')
     parser.add_argument('--clock', action='store_true', help='publish the bag time on /clock')
     parser.add_argument('--wait-for-subscribers', type=float, default=1.0, metavar='S',
@@ -84,6 +87,9 @@ def run_replay(args) -> int:
     if args.rate < 0:
         print(f'kite replay: --rate {args.rate} must be >= 0 (0: as fast as possible)', file=sys.stderr)
         return 2
+    if not args.start_offset >= 0:
+        print(f'kite replay: --start-offset {args.start_offset} must be >= 0 s', file=sys.stderr)
+        return 2
     chosen, code = _chosen_topics(args)
     if chosen is None:
         return code
@@ -106,7 +112,7 @@ def run_replay(args) -> int:
             if pub is not None:
                 pub.publish(m.data)
 
-        player = Player(publish, args.rate, clock, keep_going=lambda: not stopping)
+        player = Player(publish, args.rate, clock, keep_going=lambda: not stopping, start_offset_s=args.start_offset)
         print(f'kite replay: {args.bag}: {sum(t.message_count for t in topics.values())} messages on '
               f'{len(publishers)} topics at rate {args.rate:g}{" (loop)" if args.loop else ""}', flush=True)
         stats = player.play(lambda: bag.messages(list(publishers)), loop=args.loop)
