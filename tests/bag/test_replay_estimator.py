@@ -65,7 +65,8 @@ def test_replayed_sensors_reproduce_the_recorded_states_bit_for_bit(tmp_path):
     w = Watcher('replay_estimator_watcher')
     est = start_node('kite_control', 'estimator')
     rec = start_node('kite_control', 'recorder', '-p', f'output_dir:={tmp_path}', '-p', 'bag_name:=replayed',
-                     '-p', 'topics:=/winch/state', '-p', 'discovery_period_s:=0.2')
+                     '-p', 'topics:=/winch/state', '-p', 'discovery_period_s:=0.2',
+                     '-p', 'queue_depth:=5000')   # the whole 1.5 s burst, should the estimator starve it of CPU
     try:
         w.subscribe(DiagnosticArray, '/diagnostics')
         assert w.wait_for(lambda: any(i.node_name == 'recorder' for i in
