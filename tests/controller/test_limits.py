@@ -206,6 +206,24 @@ def test_the_prediction_only_tightens_the_window():
     assert flags & L.LIMIT_CURRENT_PEAK
 
 
+@pytest.mark.parametrize('accel', [2000.0, -2000.0])
+def test_a_wild_predicted_speed_never_forces_current(accel):
+    """An unconverged estimate's acceleration (ADAPTIVE's start on the Kalman filter, measured: 24-29 A of
+    motoring into a slack drum, then -50 A as it snapped taut): the window keeps zero current allowed at the
+    present back emf, the estimate's and, once a raw reading is in, the reading's."""
+    omega = 20.0
+    for raw in (None, 1.5):
+        lim = limits_of(S)
+        if raw is not None:
+            lim.observe_raw(0.0, 0.0, raw)              # 0 A at 1.5 V applied: the back emf is 1.5 V
+        e0 = KE * omega if raw is None else raw
+        inp = L.LimitInput(250.0, omega, 0.0, 100.0, 24.0, False, False, accel)
+        for law_v in (e0 - 5.0, e0, e0 + 5.0):
+            v, _, _ = lim.apply(law_v, 0.0, inp)
+            assert (v - e0) * (law_v - e0) >= 0.0 and abs(v - e0) <= abs(law_v - e0) + 1e-12
+        assert lim.apply(e0, 0.0, inp)[0] == pytest.approx(e0)   # zero current stays allowed
+
+
 def test_measured_overcurrent_recentres_the_window_on_the_measured_back_emf():
     """The estimate says 0.75 m/s, the drum runs at 1.0 m/s: 0 V brakes at 27 A, measured. The window then
     also holds around V - R*i (eq 3.25), so the next command lets the current back under the set-point."""

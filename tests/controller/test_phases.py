@@ -296,6 +296,22 @@ def test_adaptive_reel_in_brakes_first_then_holds_speed_and_trims_pitch():
     assert pm.adaptive.pitch_in_rad > pitches[-1]
 
 
+def test_the_adaptive_brake_lowers_the_pitch_to_the_first_reel_in_pitch_whatever_the_trim_learned():
+    """A trim wound up by a slack reel-in (11 deg) kept the glider pulling 120 N against the brake's peak
+    current: the drum stood still for 700 s, measured. The brake takes the pitch to the lower of the two."""
+    pm = P.PhaseMachine(S)
+    pm.update(0.0, state(length=290.0), glider())
+    assert pm.request_mode(P.MODE_ADAPTIVE)[0]
+    pm.adaptive.pitch_in_rad = learned = math.radians(11.0)
+    t = 0.02
+    for _ in range(400):                       # 8 s of a brake the glider holds at a standstill
+        t += 0.02
+        d = pm.update(t, state(t=t, length=301.0, speed=0.1, tension=120.0), glider(t=t))
+    assert pm.phase == PHASE_REEL_IN and not pm.cycle.reeling_in
+    assert d.pitch_setpoint_rad == pytest.approx(S.adaptive.pitch_retrieve_rad)
+    assert pm.adaptive.pitch_in_rad == learned   # what the trim learned is the reel-in's, after the brake
+
+
 def test_adaptive_spoiler_only_in_its_reel_in_after_the_brake():
     pm = P.PhaseMachine(S)
     overhead = glider(alt=249.0, airspeed=30.0)           # tether near the vertical: the law asks for all of it

@@ -99,6 +99,7 @@ class Limits:
         lo, hi = max(emfs) - r_i, min(emfs) + r_i
         if lo > hi:
             lo, hi = self._raw_emf_v - r_i, self._raw_emf_v + r_i
+        lo, hi = min(lo, self._raw_emf_v), max(hi, self._raw_emf_v)   # a limit never forces current
         if lo <= main_v <= hi:
             return main_v, 0
         return min(max(main_v, lo), hi), flag
@@ -199,7 +200,11 @@ class Limits:
         lo, hi = max(emfs) - r_i, min(emfs) + r_i
         if lo > hi:                       # they disagree by more than the window: trust the measurement
             lo, hi = (emf_meas - r_i, emf_meas + r_i) if emf_meas is not None else (0.5 * (emf + emf_ahead),) * 2
-        return lo, hi
+        # a current limit never forces current: zero current at the present back emf (the raw reading's, else the
+        # estimate's) stays allowed, whatever the prediction says (an unconverged estimate's acceleration drove
+        # 24-29 A of motoring into a slack drum at ADAPTIVE's start, then -50 A as it snapped taut)
+        e0 = self._raw_emf_v if self._raw_emf_v is not None else emf if emf_meas is None else emf_meas
+        return min(lo, e0), max(hi, e0)
 
     def _voltage_rules(self, main_v: float, storage_v: float, x: LimitInput) -> Tuple[float, float, int]:
         s, flags = self.s, 0

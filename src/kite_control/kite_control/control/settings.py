@@ -129,7 +129,8 @@ class AdaptiveSettings:      # adaptive.py
     pitch_deploy_rad: float = setting(27 * DEG, 'reel-out pitch at 22 m/s, rad (alpha stays below the aero model\'s '
                                       '17 deg)', -0.5, 0.6)
     pitch_deploy_slope_rad_per_mps: float = setting(0.0, 'reel-out pitch change per m/s of wind', -0.2, 0.2)
-    pitch_retrieve_rad: float = setting(2 * DEG, 'first reel-in pitch (then trimmed), rad', -0.5, 0.6)
+    pitch_retrieve_rad: float = setting(2 * DEG, 'first reel-in pitch (then trimmed), and the highest during the '
+                                        'reel-in brake, rad', -0.5, 0.6)
     pitch_trim_rad_per_n_s: float = setting(0.003, 'reel-in pitch trim per N of tension error per second, '
                                             'rad/(N*s)', 0.0, 0.1)
     retrieve_tension_n: float = setting(12.0, 'reel-in tension target of the pitch trim, N', 0.0, 500.0)
