@@ -1,4 +1,6 @@
 """Scenario files: the shipped set, dotted overrides, and errors that name file, line and key."""
+import pickle
+
 import pytest
 
 from kite_common.yamlfile import ConfigError
@@ -79,6 +81,14 @@ def test_bad_overrides_are_refused_naming_the_key(override, words):
     assert 'baseline.yaml' in text
     for w in words:
         assert w in text
+
+
+def test_a_refusal_survives_a_process_pool_whole():
+    """A batch run in a worker process (a sweep, a benchmark's pool) sends its ConfigError back pickled."""
+    with pytest.raises(ConfigError) as err:
+        load_scenario('baseline', ['wind.sped_mps=3'])
+    back = pickle.loads(pickle.dumps(err.value))
+    assert type(back) is ConfigError and str(back) == str(err.value) and back.key == err.value.key
 
 
 def test_bad_file_values_name_file_line_and_key(tmp_path):

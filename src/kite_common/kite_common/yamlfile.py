@@ -24,7 +24,10 @@ class ConfigError(ValueError):
         where = path if line is None else f'{path}:{line}'
         what = f"key '{key}': " if key else ''
         super().__init__(f'{where}: {what}{message}')
-        self.path, self.line, self.key = path, line, key
+        self.path, self.message, self.line, self.key = path, message, line, key
+
+    def __reduce__(self):   # picklable with its fields: a process pool or a Dask worker sends it back whole
+        return ConfigError, (self.path, self.message, self.line, self.key)
 
 
 class _Refused(yaml.YAMLError):
