@@ -70,7 +70,7 @@ def run_case(src: Path, scenario: str, overrides, duration: float, trace: bool =
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--baseline', default='6aa9b5d',
+    ap.add_argument('--baseline', default='4c2cc02',
                     help='the older commit measured beside HEAD (one with the same model and laws: identity check)')
     ap.add_argument('--repeats', type=int, default=3, help='runs of each case per tree (best CPU kept)')
     ap.add_argument('--out', default=str(ROOT / 'docs' / 'benchmarks' / 'batch.json'))
