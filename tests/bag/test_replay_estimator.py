@@ -114,9 +114,9 @@ def _unanswered_head(bag: str):
             sensors.append((stamp_key(m.data), m.log_time_ns))
         else:
             answered.add(stamp_key(m.data))
-    n = next(i for i, (k, _t) in enumerate(sensors) if k in answered)
-    if n == 0:
-        return 0, 0.0
+    n = next((i for i, (k, _t) in enumerate(sensors) if k in answered), len(sensors))   # none: the head is all
+    if n in (0, len(sensors)):
+        return n, 0.0
     return n, ((sensors[n - 1][1] + sensors[n][1]) / 2 - sensors[0][1]) * 1e-9
 
 
