@@ -95,9 +95,8 @@ class Cycle:
             now.deploy_current_a = ad.reel_out_current_a(st.cable_speed_mps)
         elif not self.reeling_in and st.cable_speed_mps > self.s.adaptive.brake_speed_mps:
             # the reel-in begins by braking the drum at the peak current (this still generates) while the pitch
-            # comes down at its slew rate: at the reel-in current alone the unloaded drum overruns the glider. It
-            # comes down to the first reel-in pitch, or the learned one if lower: a trim wound up by a slack reel-in
-            # kept the glider pulling as hard as the brake, the drum at a standstill (measured: 120 N, 700 s)
+            # comes down at its slew rate: at the reel-in current alone the unloaded drum overruns the glider. Down
+            # to the first reel-in pitch at most: a trim wound up by a slack reel-in pulls as hard as the brake holds
             pitch = self.slew.step(min(ad.pitch_in_rad, self.s.adaptive.pitch_retrieve_rad), last_pitch, dt)
             ad.reel_in_loop.reset(self.s.adaptive.reel_in_current_max_a)   # bumpless hand-over to the speed loop
             v = w.k_e_vs_per_rad * st.motor_speed_radps - w.resistance_ohm * self.s.limits.main_current_peak_a

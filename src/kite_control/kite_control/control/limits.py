@@ -10,7 +10,8 @@ Each rule clips the main drive voltage through the steady motor equation i = (V 
 - peak current: a set-point main_current_margin_a below main_current_peak_a (the driver trips at its own
   29 A after a few readings, so the controller must never be the one to cross it), the back emf taken
   at the motor speed predicted speed_lead_s ahead from the estimated acceleration (the estimate lags
-  the drum: ~1 A of error per 0.1 s of lag);
+  the drum: ~1 A of error per 0.1 s of lag); a limit never forces current: zero current at the present
+  back emf always stays inside the window, whatever the prediction says;
 - the continuous rating as an rms (I^2 t) filter of the measured current, held main_current_cont_margin_a under it
   (the driver's I^2 t trips at the rating);
 - voltage: never beyond the drive limit nor the battery voltage.
@@ -52,6 +53,12 @@ class LimitInput:
     motor_accel_radps2: float = 0.0   # estimated motor acceleration: predicts the back emf ahead
     applied_voltage_v: Optional[float] = None   # main voltage applied now (with main_current_a: the back emf)
     reel_in: bool = False     # RETRIEVE, or a cycle's reel-in phase: the drum must not pay out
+
+
+def _with_zero_current(lo: float, hi: float, emf_v: float) -> Tuple[float, float]:
+    """The window widened to hold V = back emf: a current limit never forces current (an unconverged estimate's
+    predicted speed would otherwise drive it into a slack drum)."""
+    return min(lo, emf_v), max(hi, emf_v)
 
 
 class Limits:
@@ -99,7 +106,7 @@ class Limits:
         lo, hi = max(emfs) - r_i, min(emfs) + r_i
         if lo > hi:
             lo, hi = self._raw_emf_v - r_i, self._raw_emf_v + r_i
-        lo, hi = min(lo, self._raw_emf_v), max(hi, self._raw_emf_v)   # a limit never forces current
+        lo, hi = _with_zero_current(lo, hi, self._raw_emf_v)
         if lo <= main_v <= hi:
             return main_v, 0
         return min(max(main_v, lo), hi), flag
@@ -200,11 +207,9 @@ class Limits:
         lo, hi = max(emfs) - r_i, min(emfs) + r_i
         if lo > hi:                       # they disagree by more than the window: trust the measurement
             lo, hi = (emf_meas - r_i, emf_meas + r_i) if emf_meas is not None else (0.5 * (emf + emf_ahead),) * 2
-        # a current limit never forces current: zero current at the present back emf (the raw reading's, else the
-        # estimate's) stays allowed, whatever the prediction says (an unconverged estimate's acceleration drove
-        # 24-29 A of motoring into a slack drum at ADAPTIVE's start, then -50 A as it snapped taut)
-        e0 = self._raw_emf_v if self._raw_emf_v is not None else emf if emf_meas is None else emf_meas
-        return min(lo, e0), max(hi, e0)
+        # the present back emf: measured (a raw reading's, else V - R*i of the input's pair), else the estimate's
+        present = emf_meas if emf_meas is not None else self._raw_emf_v if self._raw_emf_v is not None else emf
+        return _with_zero_current(lo, hi, present)
 
     def _voltage_rules(self, main_v: float, storage_v: float, x: LimitInput) -> Tuple[float, float, int]:
         s, flags = self.s, 0
