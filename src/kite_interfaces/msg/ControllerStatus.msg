@@ -25,6 +25,7 @@ uint32 LIMIT_STALL = 1024             # glider stall detected (low airspeed, nos
 uint32 LIMIT_TENSION_HIGH = 2048      # main current capped at the steady tension of Table 7.5's 150 N
 uint32 LIMIT_AIRSPEED_LOW = 4096      # pitch set-point lowered: airspeed near the stall
 uint32 LIMIT_ENVELOPE = 8192          # pitch set-point trimmed to hold the tension inside its bounds
+uint32 LIMIT_OVERHEAD = 16384         # AUTO: reel-in ended early, the glider near overhead (over the winch)
 
 std_msgs/Header header
 uint8 mode                            # MODE_*

@@ -19,6 +19,7 @@ from kite_control.control.drives import Drives
 from kite_control.control.envelope import Envelope
 from kite_control.control.glider import GliderInfo
 from kite_control.control.launch_profile import launch_done, launch_voltages
+from kite_control.control.overhead import OverheadGuard
 from kite_control.control.overrun import overrun_pitch
 from kite_control.control.reactions import FAULT, STALL, Inputs, Reactions, stall_reason
 from kite_control.control.requests import DRIVER_SELF_CLEARING, Context, refusal  # noqa: F401 (re-exported)
@@ -28,6 +29,7 @@ from kite_control.control.stop_ramp import stop_voltages
 from kite_control.estimation.base import StateEstimate
 from kite_model.contract import (  # noqa: F401 (the modes, for the callers of this module)
     LIMIT_CABLE_BREAK,
+    LIMIT_OVERHEAD,
     MODE_ADAPTIVE,
     MODE_AUTO,
     MODE_DEPLOY,
@@ -69,6 +71,7 @@ class PhaseMachine:
         self._law_pitch = self.demand.pitch_setpoint_rad
         self._old = (0.0, 0.0)            # voltages at the entry of STOP/FAULT (Figure 10.11 Vold)
         self._fault_hold = False          # FAULT holding the retrieve current (link lost) vs ramping
+        self._early_reel_out = False      # AUTO's over-the-winch guard ended the last reel-in (overhead.py)
         self._fault_bits = 0              # LIMIT_* bits of a detection (supervision.py) that caused the FAULT
         self._after_launch: Optional[int] = None
         self._arm_t: Optional[float] = None
@@ -93,6 +96,10 @@ class PhaseMachine:
         self.envelope = Envelope(s.envelope, s.winch)
         if old_env is not None:          # the trim it holds survives a set-point change
             self.envelope.trim_rad = old_env.trim_rad
+        old_guard = getattr(self, 'overhead', None)
+        self.overhead = OverheadGuard(s.overhead)
+        if old_guard is not None:        # a set-point change mid reel-in keeps what the reel-in has seen
+            self.overhead.crossed = old_guard.crossed
         self.reactions = getattr(self, 'reactions', None) or Reactions(s)
         self.reactions.settings = self.reactions.supervision.settings = s
 
@@ -165,7 +172,7 @@ class PhaseMachine:
         ctx = self._ctx = Context(t_s, state, glider, driver_faults)
         inp = self.reactions.read(ctx, self._pulling(), self.demand.pitch_setpoint_rad)
         self._react(inp, ctx, glider)
-        flags = inp.flags | (self._fault_bits if self.mode == MODE_FAULT else 0)
+        flags = inp.flags | (self._fault_bits if self.mode == MODE_FAULT else 0) | self._overhead(inp, ctx)
         main_v, storage_v, pitch = self._law(t_s, dt, state, glider)
         self._law_pitch = pitch           # the laws slew from their own last pitch, not from the trimmed one
         fresh = state if state is not None and not inp.stale else None
@@ -206,6 +213,22 @@ class PhaseMachine:
             self.mode_entry_t = ctx.t_s
             self.reason += r.reason
             self._fault_bits |= r.bits
+
+    def _overhead(self, inp: Inputs, ctx: Context) -> int:
+        """AUTO's over-the-winch guard (overhead.py): a reel-in that has carried the glider past the winch ends
+        early, if the reel-out has room before the relay's maximum (else the relay would turn it back).
+        LIMIT_OVERHEAD while the guard calls for it and through the reel-out it started."""
+        st, relay = ctx.state, self.cycle.relay
+        fresh = self.mode == MODE_AUTO and not inp.stale and inp.link and st is not None
+        why = self.overhead.update(fresh and relay.phase == PHASE_REEL_IN, ctx.glider if fresh else None,
+                                   st.cable_length_m if fresh else 0.0, self.settings.reactions.ground_altitude_m)
+        if why is not None and st.cable_length_m < relay.cable_max_m:
+            relay.phase = PHASE_REEL_OUT    # the relay's own turn, early; the cycle goes on from there
+            self.reason = f'AUTO: {why}'
+            self._early_reel_out = True
+        elif self.mode != MODE_AUTO or relay.phase == PHASE_REEL_IN:
+            self._early_reel_out = False
+        return LIMIT_OVERHEAD if why is not None or self._early_reel_out else 0
 
     def _limit(self, state: StateEstimate, main_v: float, storage_v: float,
                dt: float) -> Tuple[float, float, int]:

@@ -182,6 +182,18 @@ class EnvelopeSettings:      # envelope.py: the reel-out governor, AUTO's and AD
 
 
 @dataclass(frozen=True)
+class OverheadSettings:      # overhead.py: AUTO's over-the-winch guard
+    enabled: bool = setting(True, 'AUTO ends a reel-in that has carried the glider past the winch (false: the '
+                            'thesis\'s relay alone)')
+    cross_angle_rad: float = setting(0.1, 'a reel-in has brought the glider over the winch once the tether is this '
+                                     'close to the vertical (acos(h / L)), rad', 0.0, 1.5)
+    upwind_angle_rad: float = setting(0.25, 'past the winch, the reel-in ends with the tether this far from the '
+                                      'vertical (Table 6.4\'s reel-ins end up to 0.18 rad upwind), rad', 0.0, 1.5)
+    min_cable_m: float = setting(20.0, 'not with less cable out than this (the geometry is noise near the winch), m',
+                                 0.0, 2000.0)
+
+
+@dataclass(frozen=True)
 class ControllerSettings:
     control_rate_hz: float = setting(50.0, 'rate of /winch/command, Hz', 1.0, 500.0)
     winch: WinchSettings = field(default_factory=WinchSettings)
@@ -193,6 +205,7 @@ class ControllerSettings:
     adaptive: AdaptiveSettings = field(default_factory=AdaptiveSettings)
     spoiler: SpoilerSettings = field(default_factory=SpoilerSettings)
     envelope: EnvelopeSettings = field(default_factory=EnvelopeSettings)
+    overhead: OverheadSettings = field(default_factory=OverheadSettings)
 
     @property
     def winch_ratio_per_m(self) -> float:
