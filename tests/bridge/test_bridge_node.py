@@ -2,6 +2,7 @@
 import math
 import threading
 import time
+from itertools import pairwise
 
 import pytest
 from autopilot import FakeAutopilot, free_udp_port
@@ -118,11 +119,12 @@ def test_winch_status_goes_to_the_autopilot_link_at_2hz(rig):
 
     def got():
         pub.publish(msg)
-        return len(ap.messages('WINCH_STATUS')) >= n0 + 5
-    assert wait_for(got, 15, poll_s=0.05)
+        return len(ap.messages('WINCH_STATUS')) >= n0 + 7
+    assert wait_for(got, 20, poll_s=0.05)
     times = [t for t, _ in ap.messages('WINCH_STATUS')[n0:]]
-    rate = (len(times) - 1) / (times[-1] - times[0])  # from the first one: discovery time does not count
-    assert 1.5 < rate < 3.0, rate
+    gaps = sorted(b - a for a, b in pairwise(times))  # from the first one: discovery time does not count
+    # the median gap: the rate the bridge keeps, whatever one late wake-up of a process on a busy machine adds
+    assert 1 / 3.0 < gaps[len(gaps) // 2] < 1 / 1.5, gaps
     assert times[0] - t0 < 10
     _, m = ap.messages('WINCH_STATUS')[-1]
     assert m.tension == pytest.approx(10.0, rel=1e-5) and m.line_length == pytest.approx(123.0)

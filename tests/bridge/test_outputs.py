@@ -1,6 +1,7 @@
 """What the bridge sends: the set-point stream, WINCH_STATUS and the release procedure."""
 import math
 import threading
+from itertools import pairwise
 
 import pytest
 from mavpeer import decode_all
@@ -86,6 +87,21 @@ def test_winch_status_sender_rate_and_staleness():
             sends.append(t)
     assert len(sends) == 8
     assert ws.due(10.0) is None  # no WinchState for 6 s: nothing sent
+
+
+def test_winch_status_sender_keeps_half_a_second_after_a_late_start_or_a_stale_spell():
+    ws = WinchStatusSender(rate_hz=2.0, stale_after_s=2.0)
+    snap = WinchSnapshot(1, 0, 0, 24, 0)
+    sends = []
+    for start in (1000.0, 1010.0):  # a process clock far from 0, then 6 s without a WinchState
+        for k in range(300):
+            t = start + k * 0.01
+            ws.update(snap, t)
+            if ws.due(t):
+                sends.append(t)
+    gaps = [b - a for a, b in pairwise(sends)]
+    assert len(sends) == 12 and sends[0] == 1000.0 and sends[6] == 1010.0
+    assert all(g == pytest.approx(0.5, abs=0.011) for g in gaps[:5] + gaps[6:]), gaps
 
 
 class FakeAutopilot:

@@ -51,6 +51,8 @@ class WinchStatusSender:
     def due(self, now_s: float):
         if self.latest is None or now_s - self._received_s > self.stale_after_s or now_s < self._next_send_s:
             return None
-        self._next_send_s = max(self._next_send_s + self.period_s, now_s)
+        nxt = self._next_send_s + self.period_s
+        # keep the schedule; after a late start or a stale spell the next slot is a period away, not now again
+        self._next_send_s = nxt if nxt > now_s else now_s + self.period_s
         self.sent += 1
         return self.latest
