@@ -96,10 +96,8 @@ class PhaseMachine:
         self.envelope = Envelope(s.envelope, s.winch)
         if old_env is not None:          # the trim it holds survives a set-point change
             self.envelope.trim_rad = old_env.trim_rad
-        old_guard = getattr(self, 'overhead', None)
-        self.overhead = OverheadGuard(s.overhead)
-        if old_guard is not None:        # a set-point change mid reel-in keeps what the reel-in has seen
-            self.overhead.crossed = old_guard.crossed
+        self.overhead = getattr(self, 'overhead', None) or OverheadGuard(s.overhead)
+        self.overhead.s = s.overhead     # a set-point change mid reel-in keeps what the reel-in has seen
         self.reactions = getattr(self, 'reactions', None) or Reactions(s)
         self.reactions.settings = self.reactions.supervision.settings = s
 
@@ -220,8 +218,9 @@ class PhaseMachine:
         LIMIT_OVERHEAD while the guard calls for it and through the reel-out it started."""
         st, relay = ctx.state, self.cycle.relay
         fresh = self.mode == MODE_AUTO and not inp.stale and inp.link and st is not None
-        why = self.overhead.update(fresh and relay.phase == PHASE_REEL_IN, ctx.glider if fresh else None,
-                                   st.cable_length_m if fresh else 0.0, self.settings.reactions.ground_altitude_m)
+        why = self.overhead.update(ctx.t_s, fresh and relay.phase == PHASE_REEL_IN,
+                                   ctx.glider if fresh else None, st.cable_length_m if fresh else 0.0,
+                                   self.settings.reactions.ground_altitude_m)
         if why is not None and st.cable_length_m < relay.cable_max_m:
             relay.phase = PHASE_REEL_OUT    # the relay's own turn, early; the cycle goes on from there
             self.reason = f'AUTO: {why}'
