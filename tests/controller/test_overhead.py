@@ -62,9 +62,7 @@ def test_a_reel_in_ends_only_once_it_has_passed_the_vertical_and_leans_upwind():
     why, t = feed(guard, t, HOLD, 0.0)                                 # over the winch
     why, t = feed(guard, t, HOLD, -(GUARD.upwind_angle_rad - 0.02))
     assert why is None
-    why, t = feed(guard, t, GUARD.debounce_s - 0.1, -lean)             # leaning upwind, not yet for long
-    assert why is None
-    why, t = feed(guard, t, 0.2, -lean)                                # and now long enough
+    why, t = feed(guard, t, DT, -lean)                                 # leaning upwind: at once
     assert why is not None and 'overhead.upwind_angle_rad' in why and f'{lean:.2f} rad' in why
     why, t = feed(guard, t, 0.1, -lean, reeling_in=False)              # the reel-out forgets the pass
     assert why is None

@@ -24,26 +24,24 @@ class OverheadGuard:
         self.s = settings
         self.crossed = False    # this reel-in has brought the glider over the winch
         self._near_since: Optional[float] = None     # when the tether last came near the vertical
-        self._upwind_since: Optional[float] = None   # when it last leaned past upwind_angle_rad after the pass
 
     def update(self, t_s: float, reeling_in: bool, glider: Optional[GliderInfo], cable_length_m: float,
                ground_altitude_m: float) -> Optional[str]:
         """Why the reel-in must end now (None: it may go on). glider: fresh telemetry with the link up, or None.
-        Each condition must hold overhead.debounce_s: one noisy height reading decides nothing."""
+        The pass must hold overhead.debounce_s: near the vertical h / L is flat, so height noise reads as angle."""
         s = self.s
         if not reeling_in or not s.enabled:
-            self.crossed, self._near_since, self._upwind_since = False, None, None
+            self.crossed, self._near_since = False, None
             return None
         if glider is None or glider.on_ground(ground_altitude_m) or cable_length_m < s.min_cable_m:
             return None
         theta = tether_angle_rad(glider, cable_length_m)
-        self._near_since = (self._near_since if self._near_since is not None else t_s) \
-            if theta < s.cross_angle_rad else None
-        if self._near_since is not None and t_s - self._near_since >= s.debounce_s:
-            self.crossed = True
-        self._upwind_since = (self._upwind_since if self._upwind_since is not None else t_s) \
-            if self.crossed and theta >= s.upwind_angle_rad else None
-        if self._upwind_since is None or t_s - self._upwind_since < s.debounce_s:
+        if theta >= s.cross_angle_rad:
+            self._near_since = None
+        elif self._near_since is None:
+            self._near_since = t_s
+        self.crossed = self.crossed or (self._near_since is not None and t_s - self._near_since >= s.debounce_s)
+        if not self.crossed or theta < s.upwind_angle_rad:
             return None
         return (f'glider past the winch (tether {theta:.2f} rad upwind of the vertical, '
                 f'{glider.relative_altitude_m:.0f} m up on {cable_length_m:.0f} m, overhead.upwind_angle_rad '

@@ -191,8 +191,8 @@ class OverheadSettings:      # overhead.py: AUTO's over-the-winch guard
                                       'vertical (Table 6.4\'s reel-ins end up to 0.18 rad upwind), rad', 0.0, 1.5)
     min_cable_m: float = setting(20.0, 'not with less cable out than this (the geometry is noise near the winch), m',
                                  0.0, 2000.0)
-    debounce_s: float = setting(0.5, 'each angle condition must hold this long (one noisy height reading decides '
-                                'nothing), s', 0.0, 10.0)
+    debounce_s: float = setting(0.5, 'the pass near the vertical must hold this long (there height noise reads as '
+                                'angle), s', 0.0, 10.0)
 
 
 @dataclass(frozen=True)
