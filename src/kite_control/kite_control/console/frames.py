@@ -22,7 +22,7 @@ LIMIT_TEXT = {
     C.LIMIT_TENSION_HIGH: 'current capped at the 150 N tension limit',
     C.LIMIT_AIRSPEED_LOW: 'pitch lowered: airspeed near the stall',
     C.LIMIT_ENVELOPE: 'reel-out pitch trimmed to hold tension and speed in bounds',
-    C.LIMIT_OVERHEAD: 'glider near overhead: AUTO ended the reel-in early',
+    C.LIMIT_OVERHEAD: 'glider past the winch: AUTO ended the reel-in early',
 }
 LEVEL_NAMES = {0: 'ok', 1: 'warn', 2: 'error', 3: 'stale'}
 
