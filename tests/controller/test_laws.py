@@ -162,6 +162,31 @@ def test_the_adaptive_reel_in_pitch_trim_moves_down_no_faster_than_it_can_move_u
     assert start - pol.pitch_in_rad == pytest.approx(a.pitch_trim_rad_per_n_s * 5.0)
 
 
+def test_the_adaptive_reel_in_pitch_comes_up_at_once_when_the_tension_falls_below_its_target():
+    # the chain gear at 22 m/s: the drum at its voltage limit, the tension falls through the target and the integral
+    # alone took 5 s to bring the pitch up (slack the whole time); the proportional part lifts it that tick
+    from kite_control.control.adaptive import AdaptivePolicy
+    from kite_control.control.settings import ControllerSettings
+    s = ControllerSettings()
+    a = s.adaptive
+    pol = AdaptivePolicy(a, s.winch, s.limits, s.cycle)
+    pol.pitch_in_rad = 0.0
+    at_target = pol.trim_reel_in_pitch(a.retrieve_tension_n, None, 0.02)
+    pol.pitch_in_rad = 0.0
+    sagging = pol.trim_reel_in_pitch(a.retrieve_tension_n - 2.0, None, 0.02)
+    assert sagging - at_target == pytest.approx(a.pitch_trim_kp_rad_per_n * 2.0 + a.pitch_trim_rad_per_n_s * 2.0 * 0.02)
+    pol.pitch_in_rad = 0.0
+    assert pol.trim_reel_in_pitch(0.0, None, 0.02) == s.cycle.pitch_deploy_rad      # slack: up to its ceiling
+    integral = a.pitch_trim_rad_per_n_s * a.retrieve_tension_n * 0.02
+    pol.pitch_in_rad = 0.0
+    above = pol.trim_reel_in_pitch(a.retrieve_tension_n + 5.0, None, 0.02)   # above the target: the integral only
+    assert above == pytest.approx(-a.pitch_trim_rad_per_n_s * 5.0 * 0.02)
+    off = ControllerSettings().with_values({'adaptive.pitch_trim_kp_rad_per_n': 0.0})
+    pol = AdaptivePolicy(off.adaptive, off.winch, off.limits, off.cycle)
+    pol.pitch_in_rad = 0.0
+    assert pol.trim_reel_in_pitch(0.0, None, 0.02) == pytest.approx(integral)
+
+
 def test_the_reel_in_tension_spread_learns_the_swings_after_the_brake_and_keeps_them_across_reel_ins():
     from kite_control.control.tension_spread import SETTLE_S, TensionSpread
     sp, dt = TensionSpread(), 0.02

@@ -9,9 +9,9 @@ law turns it into the main voltage. Higher speed and lower current also raise th
 efficiency, 1 - R|i|/(K_e omega), which is why the gain over AUTO is larger electrically.
 Reel-in. The cheapest retrieval is a fast one at low tension: a speed loop holds the reel-in speed
 (capped below what the measured battery voltage can drive) with the current limited, and the
-glider's pitch is trimmed by an integral loop on the measured tension so the tether pulls the
-target tension — lower pitch when the tension is higher (stronger wind), higher when it sags
-toward slack; the trimmed pitch carries over to the next cycle. Near the ground the pitch is
+glider's pitch is trimmed by a loop on the measured tension (integral; proportional below the
+target) so the tether pulls the target tension — lower pitch when the tension is higher (stronger
+wind), higher when it sags toward slack; the trimmed pitch carries over to the next cycle. Near the ground the pitch is
 raised in proportion.
 A spoiler keeps the reel-in from carrying the glider over the winch (spoiler.py, thesis 5.3).
 Reel-out length: ADAPTIVE's relay reels out to adaptive.cable_max_m (longer than AUTO's 160 m in the
@@ -122,7 +122,9 @@ class AdaptivePolicy:
         error_n = min(tension_n - target_n, target_n)
         self.pitch_in_rad -= s.pitch_trim_rad_per_n_s * error_n * dt_s
         self.pitch_in_rad = max(s.pitch_min_rad, min(self.pitch_max_rad, self.pitch_in_rad))
-        p = self.pitch_in_rad
+        # the integral alone raises the pitch too slowly once the tension falls through its target (the drum at
+        # its voltage limit cannot outrun a glider that dives at the winch): the proportional part acts at once
+        p = self.pitch_in_rad + s.pitch_trim_kp_rad_per_n * max(0.0, target_n - tension_n)
         if glider is not None and glider.relative_altitude_m < s.min_altitude_m:
             p += math.radians(1.0) * (s.min_altitude_m - glider.relative_altitude_m)
         return max(s.pitch_min_rad, min(self.pitch_max_rad, p))

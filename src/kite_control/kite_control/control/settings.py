@@ -133,6 +133,9 @@ class AdaptiveSettings:      # adaptive.py
                                         'reel-in brake, rad', -0.5, 0.6)
     pitch_trim_rad_per_n_s: float = setting(0.003, 'reel-in pitch trim per N of tension error per second, '
                                             'rad/(N*s)', 0.0, 0.1)
+    pitch_trim_kp_rad_per_n: float = setting(0.03, 'reel-in pitch raised by this per N the tension is below its '
+                                             'target (the trim\'s proportional part, slack side only), rad/N',
+                                             0.0, 0.2)
     retrieve_tension_n: float = setting(12.0, 'reel-in tension target of the pitch trim, N', 0.0, 500.0)
     retrieve_margin_sigmas: float = setting(1.5, 'the reel-in target is raised by this many standard deviations of '
                                             'the reel-in tension (turbulence: a swing below 0 is slack)', 0.0, 10.0)
