@@ -187,6 +187,23 @@ def test_the_adaptive_reel_in_pitch_comes_up_at_once_when_the_tension_falls_belo
     assert pol.trim_reel_in_pitch(0.0, None, 0.02) == pytest.approx(integral)
 
 
+def test_the_adaptive_reel_in_target_stays_below_what_the_reel_in_current_can_pull():
+    # thesis-6.4c at 22 m/s with the 6.9 noise and a 30 N set-point: the spread margin took the target to 53 N, above
+    # the 47 N that 10 A pulls on gear 2, and the drum stood still for the whole run (no cycle)
+    from kite_control.control.adaptive import AdaptivePolicy
+    from kite_control.control.settings import ControllerSettings
+    s = ControllerSettings().with_values({'adaptive.retrieve_tension_n': 30.0})
+    a, w = s.adaptive, s.winch
+    pol = AdaptivePolicy(a, w, s.limits, s.cycle)
+    pull = w.winch_ratio_per_m * w.k_t_nm_per_a * a.reel_in_current_max_a
+    assert pol.retrieve_tension_n() == pytest.approx(min(30.0, a.retrieve_tension_share * pull))
+    pol.spread.var_n2 = 15.0 ** 2
+    assert pol.retrieve_tension_n() == pytest.approx(a.retrieve_tension_share * pull)
+    assert pol.retrieve_tension_n() < pull
+    low = AdaptivePolicy(ControllerSettings().adaptive, w, s.limits, s.cycle)   # the default 12 N: not capped
+    assert low.retrieve_tension_n() == low.s.retrieve_tension_n
+
+
 def test_the_reel_in_tension_spread_learns_the_swings_after_the_brake_and_keeps_them_across_reel_ins():
     from kite_control.control.tension_spread import SETTLE_S, TensionSpread
     sp, dt = TensionSpread(), 0.02

@@ -11,8 +11,8 @@ Reel-in. The cheapest retrieval is a fast one at low tension: a speed loop holds
 (capped below what the measured battery voltage can drive) with the current limited, and the
 glider's pitch is trimmed by a loop on the measured tension (integral; proportional below the
 target) so the tether pulls the target tension — lower pitch when the tension is higher (stronger
-wind), higher when it sags toward slack; the trimmed pitch carries over to the next cycle. Near the ground the pitch is
-raised in proportion.
+wind), higher when it sags toward slack; the trimmed pitch carries over to the next cycle. Near
+the ground the pitch is raised in proportion.
 A spoiler keeps the reel-in from carrying the glider over the winch (spoiler.py, thesis 5.3).
 Reel-out length: ADAPTIVE's relay reels out to adaptive.cable_max_m (longer than AUTO's 160 m in the
 thesis scenarios: the turns are where the cycle loses, so fewer turns per metre of reel-out).
@@ -78,8 +78,13 @@ class AdaptivePolicy:
         self.spread.start()
 
     def retrieve_tension_n(self) -> float:
-        """The reel-in tension target: the set-point plus a margin of the tension's own spread (turbulence)."""
-        return self.s.retrieve_tension_n + self.s.retrieve_margin_sigmas * self.spread.spread_n
+        """The reel-in tension target: the set-point plus a margin of the tension's own spread (turbulence), below
+        what the reel-in current can pull with room to spare: a trim holding a tension the drive cannot overcome
+        stands the drum still (eq 3.24 at steady speed: T = k K_t i)."""
+        s, w = self.s, self.winch
+        pull_n = w.winch_ratio_per_m * w.k_t_nm_per_a * s.reel_in_current_max_a
+        return min(s.retrieve_tension_n + s.retrieve_margin_sigmas * self.spread.spread_n,
+                   s.retrieve_tension_share * pull_n)
 
     def reel_out_current_a(self, cable_speed_mps: float) -> float:
         """|i| = c v^2 / (k K_t) (eq 3.24 at steady speed): the tension-speed law that holds Loyd's ratio in any

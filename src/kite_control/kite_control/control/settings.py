@@ -137,6 +137,9 @@ class AdaptiveSettings:      # adaptive.py
                                              'target (the trim\'s proportional part, slack side only), rad/N',
                                              0.0, 0.2)
     retrieve_tension_n: float = setting(12.0, 'reel-in tension target of the pitch trim, N', 0.0, 500.0)
+    retrieve_tension_share: float = setting(0.6, 'the reel-in tension target at most this share of the pull the '
+                                            'highest reel-in current makes (k K_t reel_in_current_max_a; above '
+                                            'it the drum stands still)', 0.05, 1.0)
     retrieve_margin_sigmas: float = setting(1.5, 'the reel-in target is raised by this many standard deviations of '
                                             'the reel-in tension (turbulence: a swing below 0 is slack)', 0.0, 10.0)
     pitch_rate_rad_per_s: float = setting(0.1, 'pitch set-point slew rate limit, rad/s (a step from 20 deg down '
