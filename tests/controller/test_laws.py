@@ -163,8 +163,7 @@ def test_the_adaptive_reel_in_pitch_trim_moves_down_no_faster_than_it_can_move_u
 
 
 def test_the_adaptive_reel_in_pitch_comes_up_at_once_when_the_tension_falls_below_its_target():
-    # the chain gear at 22 m/s: the drum at its voltage limit, the tension falls through the target and the integral
-    # alone took 5 s to bring the pitch up (slack the whole time); the proportional part lifts it that tick
+    # a drum at its voltage limit cannot take up a sagging tether: the pitch must come up at once, not by the integral
     from kite_control.control.adaptive import AdaptivePolicy
     from kite_control.control.settings import ControllerSettings
     s = ControllerSettings()
@@ -188,14 +187,13 @@ def test_the_adaptive_reel_in_pitch_comes_up_at_once_when_the_tension_falls_belo
 
 
 def test_the_adaptive_reel_in_target_stays_below_what_the_reel_in_current_can_pull():
-    # thesis-6.4c at 22 m/s with the 6.9 noise and a 30 N set-point: the spread margin took the target to 53 N, above
-    # the 47 N that 10 A pulls on gear 2, and the drum stood still for the whole run (no cycle)
+    # a target above the reel-in current's pull stands the drum still (docs/perf/controller.md, tenth round)
     from kite_control.control.adaptive import AdaptivePolicy
     from kite_control.control.settings import ControllerSettings
     s = ControllerSettings().with_values({'adaptive.retrieve_tension_n': 30.0})
     a, w = s.adaptive, s.winch
     pol = AdaptivePolicy(a, w, s.limits, s.cycle)
-    pull = w.winch_ratio_per_m * w.k_t_nm_per_a * a.reel_in_current_max_a
+    pull = w.winch_ratio_per_m * w.k_t_nm_per_a * a.reel_in_current_max_a      # k K_t I, eq 3.24
     assert pol.retrieve_tension_n() == pytest.approx(min(30.0, a.retrieve_tension_share * pull))
     pol.spread.var_n2 = 15.0 ** 2
     assert pol.retrieve_tension_n() == pytest.approx(a.retrieve_tension_share * pull)

@@ -33,6 +33,11 @@ class WinchSettings:
         """k = GR / CR, rad of motor per m of cable (eq 3.23)."""
         return self.gear_ratio / self.capstan_radius_m
 
+    @property
+    def tension_per_amp_n_per_a(self) -> float:
+        """k K_t, the cable tension one ampere of main current holds at steady speed (eq 3.24), N/A."""
+        return self.winch_ratio_per_m * self.k_t_nm_per_a
+
     def params(self, base: WinchParams = THESIS_WINCH) -> WinchParams:
         """The WinchParams these settings give (the storage drive and the cable as base's)."""
         main = replace(base.main, resistance_ohm=self.resistance_ohm, k_e_vs_per_rad=self.k_e_vs_per_rad,

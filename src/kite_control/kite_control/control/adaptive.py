@@ -81,8 +81,8 @@ class AdaptivePolicy:
         """The reel-in tension target: the set-point plus a margin of the tension's own spread (turbulence), below
         what the reel-in current can pull with room to spare: a trim holding a tension the drive cannot overcome
         stands the drum still (eq 3.24 at steady speed: T = k K_t i)."""
-        s, w = self.s, self.winch
-        pull_n = w.winch_ratio_per_m * w.k_t_nm_per_a * s.reel_in_current_max_a
+        s = self.s
+        pull_n = self.winch.tension_per_amp_n_per_a * s.reel_in_current_max_a
         return min(s.retrieve_tension_n + s.retrieve_margin_sigmas * self.spread.spread_n,
                    s.retrieve_tension_share * pull_n)
 
@@ -92,7 +92,7 @@ class AdaptivePolicy:
         s, w = self.s, self.winch
         v = max(0.0, cable_speed_mps)
         self.target_speed_mps = v
-        i = s.tension_per_speed2 * v * v / (w.winch_ratio_per_m * w.k_t_nm_per_a)
+        i = s.tension_per_speed2 * v * v / w.tension_per_amp_n_per_a
         return max(s.min_current_a, min(self.limits.main_current_peak_a, i))
 
     def reel_in_current_a(self, cable_speed_mps: float, battery_voltage_v: float, dt_s: float,
@@ -117,8 +117,8 @@ class AdaptivePolicy:
         return max(0.0, min(1.0, (theta - s.reel_in_angle_stop_rad) / span))
 
     def trim_reel_in_pitch(self, tension_n: float, glider: Optional[GliderInfo], dt_s: float) -> float:
-        """Integral trim of the reel-in pitch: down while the tension is above its target, up while below
-        (a spoiled wing that sinks faster than the drum reels in unloads the tether)."""
+        """The reel-in pitch trim: an integral, down while the tension is above its target and up while below (a
+        spoiled wing that sinks faster than the drum reels in unloads the tether), plus a proportional part below it."""
         s = self.s
         self.spread.update(tension_n, dt_s)
         target_n = self.retrieve_tension_n()

@@ -153,7 +153,7 @@ class Limits:
         """The current whose steady tension is limits.tension_max_n (eq 3.24): Table 7.5's highest tension."""
         w, t_max = self.w, self.s.tension_max_n
         t_cap = t_max - self.s.tension_cap_margin_n
-        cap = t_cap / (w.winch_ratio_per_m * w.k_t_nm_per_a) if t_max > 0.0 and t_cap > 0.0 else i_lim
+        cap = t_cap / w.tension_per_amp_n_per_a if t_max > 0.0 and t_cap > 0.0 else i_lim
         return (cap, LIMIT_TENSION_HIGH) if cap < i_lim else (i_lim, flag)
 
     def _tension_rules(self, main_v: float, x: LimitInput, emf: float, emf_ahead: float,
@@ -162,7 +162,7 @@ class Limits:
         flags = LIMIT_TENSION_LOW if x.tension_n < s.tension_margin_n else 0
         # never less pull than the margin's worth of current (eq 3.24 at steady speed): slack is taken up, and
         # unloaded cable is not paid out
-        i_floor = s.tension_margin_n / (w.winch_ratio_per_m * w.k_t_nm_per_a)
+        i_floor = s.tension_margin_n / w.tension_per_amp_n_per_a
         # at the higher of the estimate's and the raw reading's back emf: where the lagging estimate still sees the
         # drum reeling in fast (a reel-in -> reel-out turn) its emf would make this "small pull" a full-current one
         emf_floor = emf if self._raw_emf_v is None else max(emf, self._raw_emf_v)
