@@ -6,7 +6,7 @@ from kite_control.control.settings import ControllerSettings
 from kite_control.estimation.base import StateEstimate
 from kite_model.contract import LIMIT_ENVELOPE
 
-S = ControllerSettings().with_values({'envelope.enabled': True})    # off by default (docs/controller.md)
+S = ControllerSettings()
 E = S.envelope
 OUT = 20 * 3.14159265 / 180       # the law's reel-out set-point
 
@@ -53,7 +53,7 @@ def test_the_trim_stops_at_its_floor_and_the_pitch_at_its_minimum():
     assert pitch == pytest.approx(max(E.pitch_min_rad, OUT + E.trim_min_rad))
 
 
-def test_the_trim_recovers_slowly_inside_the_bounds_and_never_above_the_law():
+def test_the_trim_recovers_inside_the_bounds_at_a_bounded_rate_and_never_above_the_law():
     env = Envelope(E, S.winch)
     fly(env, est(tension=1.5 * E.tension_high_n), 3.0)
     fly(env, est(tension=0.5 * E.tension_high_n), 3.0)      # the low-passed excess comes back inside
@@ -72,7 +72,7 @@ def test_a_stale_estimate_or_another_phase_holds_the_trim():
     for _ in range(100):
         env.pitch(OUT, OUT, None, 0.02)
         env.pitch(OUT, OUT, est(tension=1.5 * E.tension_high_n, valid=False), 0.02)
-        assert env.pitch(0.02, None, est(tension=1.5 * E.tension_high_n), 0.02) == (0.02, 0)   # reel-in: not ours
+        assert env.pitch(-0.2, None, est(tension=1.5 * E.tension_high_n), 0.02) == (-0.2, 0)   # reel-in: not ours
     assert env.trim_rad == held
 
 
@@ -83,6 +83,55 @@ def test_a_pitch_below_the_ceiling_is_the_laws_own():
     assert env.pitch(low, OUT, est(), 0.02) == (low, 0)
 
 
-def test_disabled_it_never_acts():
-    env = Envelope(S.with_values({'envelope.enabled': False}).envelope, S.winch)
-    assert fly(env, est(tension=5 * E.tension_high_n), 10.0) == (OUT, 0)
+def test_ungoverned_it_never_acts():
+    """reel_out_pitch None: not a governed reel-out (phases.py decides: envelope.enabled, or ADAPTIVE's bound)."""
+    env = Envelope(E, S.winch)
+    for _ in range(500):
+        assert env.pitch(OUT, None, est(tension=5 * E.tension_high_n), 0.02) == (OUT, 0)
+    assert env.trim_rad is None        # nothing learnt
+
+
+def test_the_first_reel_out_starts_from_the_pitch_the_law_has_and_learns_up_with_margin():
+    """In an unknown wind the ceiling starts where the law's pitch is as the first reel-out begins (the
+    scenario's glider, or the launch's, may already pull hard); it rises while the ceiling holds and the
+    bounds have margin."""
+    env = Envelope(E, S.winch)
+    start = OUT - 0.1
+    assert env.pitch(OUT, OUT, est(), 0.02)[0] == OUT         # from the set-point: nothing held
+    env = Envelope(E, S.winch)
+    assert env.pitch(start, OUT, est(), 0.02) == (start, 0)
+    assert env.trim_rad == pytest.approx(start - OUT, abs=E.trim_recover_rad_per_s * 0.02)
+    pitch, _ = fly(env, est(), 1.0)
+    assert start < pitch < OUT
+    assert fly(env, est(), 20.0)[0] == OUT
+
+
+def test_the_ceiling_holds_into_the_reel_in_until_the_laws_pitch_comes_below_it():
+    """A reel-in that starts by braking at the law's reel-out pitch must not pitch the glider back up into the
+    pull the trim was holding down."""
+    env = Envelope(E, S.winch)
+    fly(env, est(tension=1.5 * E.tension_high_n), 3.0)
+    ceiling = OUT + env.trim_rad
+    assert env.pitch(OUT, None, est(), 0.02) == (pytest.approx(ceiling), LIMIT_ENVELOPE)
+    assert env.pitch(ceiling - 0.01, None, est(), 0.02) == (ceiling - 0.01, 0)     # below it: released
+    assert env.pitch(OUT, None, est(), 0.02) == (OUT, 0)                           # and not again
+
+
+def test_no_recovery_while_the_laws_pitch_is_under_the_ceiling():
+    """Below the ceiling the pitch says nothing about the bounds: the trim waits for the ceiling to hold."""
+    env = Envelope(E, S.winch)
+    fly(env, est(tension=1.5 * E.tension_high_n), 3.0)
+    trimmed = env.trim_rad
+    fly(env, est(tension=0.5 * E.tension_high_n), 10.0, pitch=OUT + trimmed - 0.05)
+    assert env.trim_rad == trimmed
+    fly(env, est(tension=0.5 * E.tension_high_n), 2.0)
+    assert env.trim_rad > trimmed
+
+
+def test_an_excess_while_the_pitch_slews_up_brings_the_ceiling_down_from_where_the_pitch_is():
+    """The pitch-up out of a reel-in is under the set-point; a pull past the bound then must not wait for the
+    trim to come down through the gap."""
+    env = Envelope(E, S.winch)
+    rising = OUT - 0.15
+    pitch, flags = fly(env, est(tension=1.5 * E.tension_high_n), 0.5, pitch=rising)
+    assert pitch < rising and flags == LIMIT_ENVELOPE

@@ -8,13 +8,15 @@ from kite_control.control import limits as L
 from kite_control.control import phases as P
 from kite_control.control.relay import PHASE_REEL_IN, PHASE_REEL_OUT
 from kite_control.control.settings import ControllerSettings
+from kite_model.contract import LIMIT_ENVELOPE, LIMIT_TENSION_HIGH
 
 # pinned so the tests do not move with the defaults
 S = ControllerSettings().with_values({'cycle.cable_min_m': 200.0, 'cycle.cable_max_m': 300.0,
                                       'limits.cable_hard_min_m': 100.0,
                                      'limits.cable_hard_max_m': 450.0, 'launch.max_cable_m': 150.0,
                                      'adaptive.cable_max_m': 0.0,
-                                     'envelope.enabled': False, 'limits.tension_max_n': 0.0})  # own tests
+                                     'envelope.enabled': False, 'limits.tension_max_n': 0.0,
+                                     'adaptive.tension_max_n': 0.0})  # own tests
 
 
 def machine(t=0.0, **kw):
@@ -411,3 +413,44 @@ def test_settings_refuse_bad_values_with_reason():
     with pytest.raises(ValueError, match="unknown controller setting 'bogus'"):
         S.with_values({'bogus': 1})
     assert S.with_values({'cycle.pitch_retrieve_deg': -3}).cycle.pitch_retrieve_rad == pytest.approx(math.radians(-3))
+
+
+def _reel_out_past_the_drive(settings, mode, seconds=2.0):
+    """A reel-out with the drum past the speed the drive brakes at and 200 N on the tether: (pitch, limits)."""
+    pm = P.PhaseMachine(settings)
+    pm.update(0.0, state(length=220.0), glider())
+    assert pm.request_mode(mode)[0]
+    fast = 1.2 * pm.envelope.drive_speed_mps(state(current=-26.0))
+    t, d = 0.0, None
+    for _ in range(int(seconds / 0.02)):
+        t += 0.02
+        d = pm.update(t, state(t=t, length=220.0, speed=fast, current=-26.0, tension=200.0),
+                      glider(t=t, airspeed=28.0, alt=100.0))
+    assert pm.phase == PHASE_REEL_OUT
+    return d.pitch_setpoint_rad, pm.limit_flags
+
+
+def test_adaptive_flies_inside_table_7_5_by_default_and_auto_only_when_asked():
+    """ADAPTIVE governs its reel-out at adaptive.tension_max_n (150 N) whatever envelope.enabled says: a
+    drum past the drive's braking speed with 200 N on the tether brings its pitch down; AUTO keeps the
+    thesis's pitch unless envelope.enabled."""
+    gov = S.with_values({'adaptive.tension_max_n': 150.0})
+    pitch, flags = _reel_out_past_the_drive(gov, P.MODE_ADAPTIVE)
+    _, ungoverned_flags = _reel_out_past_the_drive(S, P.MODE_ADAPTIVE)
+    assert flags & LIMIT_ENVELOPE and not ungoverned_flags & LIMIT_ENVELOPE
+    assert pitch < gov.adaptive.pitch_deploy_rad - 0.1
+    auto_pitch, auto_flags = _reel_out_past_the_drive(gov, P.MODE_AUTO)
+    assert auto_pitch == pytest.approx(gov.cycle.pitch_deploy_rad) and not auto_flags & LIMIT_ENVELOPE
+    _, asked = _reel_out_past_the_drive(gov.with_values({'envelope.enabled': True}), P.MODE_AUTO)
+    assert asked & LIMIT_ENVELOPE
+
+
+def test_adaptive_caps_its_current_at_the_steady_tension_under_its_bound():
+    """eq 3.24: with adaptive.tension_max_n the main current stays under (150 - margin) / (k K_t)."""
+    gov = S.with_values({'adaptive.tension_max_n': 150.0})
+    _, flags = _reel_out_past_the_drive(gov, P.MODE_ADAPTIVE)
+    cap_a = (150.0 - gov.limits.tension_cap_margin_n) / gov.winch.tension_per_amp_n_per_a
+    assert cap_a < gov.limits.main_current_peak_a       # the cap binds before the peak window on this gear
+    assert flags & LIMIT_TENSION_HIGH
+    _, auto_flags = _reel_out_past_the_drive(gov, P.MODE_AUTO)
+    assert not auto_flags & LIMIT_TENSION_HIGH

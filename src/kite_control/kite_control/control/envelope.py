@@ -7,9 +7,12 @@ pulling harder runs the drum past it and the current, and so the tension, is no 
 glider's pitch can then bring the pull down (thesis 4.4: "the elevator is used for controlling the pitch and
 hence tether tension"). The trim lowers the ceiling of the reel-out pitch (the law's reel-out set-point plus
 the trim) while the reel-out speed is above envelope.voltage_fraction of that speed or the estimated tension
-above envelope.tension_high_n (both low-passed: a turn's transient is the current cap's), and recovers slowly
-once both are well inside; it is kept from cycle to cycle, so that a strong wind's first reel-out teaches the
-next ones. A ceiling, not an offset: the pitch-up out of a reel-in is the law's, untouched below it.
+above envelope.tension_high_n (low-passed faster than the glider's pitch responds), and recovers, in proportion
+to the margin, only while the ceiling holds the pitch down (below it the pitch says nothing about the bounds);
+it is kept from cycle to cycle, so that a strong wind's first reel-out teaches the next ones, and its ceiling
+holds into the reel-in until the law's pitch comes below it. A ceiling, not an offset: the pitch-up out of a
+reel-in is the law's, untouched below it. AUTO has it with envelope.enabled; ADAPTIVE with
+adaptive.tension_max_n (on by default).
 """
 from __future__ import annotations
 
@@ -20,17 +23,18 @@ from kite_control.estimation.base import StateEstimate
 from kite_model.contract import LIMIT_ENVELOPE
 from kite_model.winch_settings import WinchSettings
 
-RECOVER_BELOW = 0.9      # the trim recovers only with speed and tension below this share of their bounds
 SHOWN_RAD = 0.01         # a trim beyond this is reported (LIMIT_ENVELOPE)
-EXCESS_TAU_S = 1.0       # low-pass of the excess
+EXCESS_TAU_S = 0.1       # low-pass of the excess: faster than the glider's pitch response
 
 
 class Envelope:
     def __init__(self, settings: EnvelopeSettings, winch: WinchSettings):
         self.s, self.winch = settings, winch
-        self.trim_rad = 0.0
+        self.trim_rad: Optional[float] = None     # None until the first governed reel-out
         self.excess_lp = -1.0
         self.reason = ''
+        self.carried_rad: Optional[float] = None   # the last reel-out's ceiling, held into the turn
+
 
     def drive_speed_mps(self, st: StateEstimate) -> float:
         """The fastest reel-out the drive still brakes at its present current (eq 3.25), m/s."""
@@ -47,26 +51,43 @@ class Envelope:
     def pitch(self, pitch_law: float, reel_out_pitch: Optional[float], st: Optional[StateEstimate],
               dt: float) -> Tuple[float, int]:
         """(the pitch set-point to send, LIMIT_* flags). reel_out_pitch: the law's reel-out set-point while
-        reeling out, else None; st: a fresh estimate or None (the trim is then held)."""
+        reeling out and governed, else None; st: a fresh estimate or None (the trim is then held)."""
         s = self.s
-        if not s.enabled or reel_out_pitch is None:
-            return pitch_law, 0
+        if reel_out_pitch is None:
+            return self._carry(pitch_law)
+        if self.trim_rad is None:
+            # the first reel-out in an unknown wind starts from the pitch the glider has and learns up
+            self.trim_rad = min(0.0, max(s.trim_min_rad, pitch_law - reel_out_pitch))
         if st is not None and st.valid:
-            self._learn(st, dt)
+            self._learn(st, dt, pitch_law - reel_out_pitch)
         ceiling = max(s.pitch_min_rad, reel_out_pitch + self.trim_rad)
+        self.carried_rad = ceiling if self.trim_rad < -SHOWN_RAD else None
         if pitch_law <= ceiling:
             return pitch_law, 0
         return ceiling, LIMIT_ENVELOPE if self.trim_rad < -SHOWN_RAD else 0
 
-    def _learn(self, st: StateEstimate, dt: float) -> None:
+    def _carry(self, pitch_law: float) -> Tuple[float, int]:
+        """Out of a reel-out the ceiling holds until the law's pitch first comes below it: a reel-in that starts
+        by braking at the reel-out pitch would otherwise pitch the glider back up into the pull it was trimmed
+        against."""
+        if self.carried_rad is None or pitch_law <= self.carried_rad:
+            self.carried_rad = None
+            return pitch_law, 0
+        return self.carried_rad, LIMIT_ENVELOPE
+
+    def _learn(self, st: StateEstimate, dt: float, law_offset_rad: float) -> None:
+        """law_offset_rad: the law's pitch less its reel-out set-point (below 0 while it slews up)."""
         s = self.s
         self.excess_lp += (self.excess(st) - self.excess_lp) * min(1.0, dt / EXCESS_TAU_S)
         e = self.excess_lp
         if e > 0.0:
+            # the ceiling comes down from where the pitch is, not from a set-point the pitch has not reached
+            self.trim_rad = min(self.trim_rad, max(law_offset_rad, s.trim_min_rad))
             self.trim_rad -= s.trim_down_rad_per_s * min(1.0, e / s.excess_full) * dt
             self.trim_rad = max(s.trim_min_rad, self.trim_rad)
             self.reason = (f'reel-out {st.cable_speed_mps:.1f} m/s (the drive brakes to '
                            f'{self.drive_speed_mps(st):.1f}), tension {st.tension_n:.0f} N (bound '
                            f'{s.tension_high_n:g}): pitch trimmed {self.trim_rad * 57.29578:.1f} deg')
-        elif e < RECOVER_BELOW - 1.0:
-            self.trim_rad = min(0.0, self.trim_rad + s.trim_recover_rad_per_s * dt)
+        elif law_offset_rad >= self.trim_rad:
+            # recover only while the ceiling holds the pitch: below it the pitch says nothing about the bound
+            self.trim_rad = min(0.0, self.trim_rad + s.trim_recover_rad_per_s * min(1.0, -e / s.excess_full) * dt)

@@ -53,6 +53,7 @@ class LimitInput:
     motor_accel_radps2: float = 0.0   # estimated motor acceleration: predicts the back emf ahead
     applied_voltage_v: Optional[float] = None   # main voltage applied now (with main_current_a: the back emf)
     reel_in: bool = False     # RETRIEVE, or a cycle's reel-in phase: the drum must not pay out
+    tension_max_n: float = 0.0   # the mode's own tension bound (ADAPTIVE's), used instead of limits.tension_max_n
 
 
 def _with_zero_current(lo: float, hi: float, emf_v: float) -> Tuple[float, float]:
@@ -138,7 +139,7 @@ class Limits:
         i_lim, i_flag = self.current_limit_a()
         flags = 0
         if x.flying:
-            i_lim, i_flag = self._tension_cap(i_lim, i_flag)
+            i_lim, i_flag = self._tension_cap(i_lim, i_flag, x.tension_max_n or self.s.tension_max_n)
         if x.flying:          # first: the cable-length rules below override it
             main_v, flags = self._tension_rules(main_v, x, emf, emf_ahead, i_lim)
         main_v, cable_flags = self._cable_rules(main_v, x, emf, i_lim)
@@ -149,9 +150,9 @@ class Limits:
         main_v, storage_v, v_flags = self._voltage_rules(main_v, storage_v, x)
         return main_v, storage_v, flags | cable_flags | v_flags
 
-    def _tension_cap(self, i_lim: float, flag: int) -> Tuple[float, int]:
-        """The current whose steady tension is limits.tension_max_n (eq 3.24): Table 7.5's highest tension."""
-        w, t_max = self.w, self.s.tension_max_n
+    def _tension_cap(self, i_lim: float, flag: int, t_max: float) -> Tuple[float, int]:
+        """The current whose steady tension is t_max (eq 3.24): Table 7.5's highest tension."""
+        w = self.w
         t_cap = t_max - self.s.tension_cap_margin_n
         cap = t_cap / w.tension_per_amp_n_per_a if t_max > 0.0 and t_cap > 0.0 else i_lim
         return (cap, LIMIT_TENSION_HIGH) if cap < i_lim else (i_lim, flag)

@@ -236,7 +236,7 @@ class PhaseMachine:
         x = L.LimitInput(state.cable_length_m, state.motor_speed_radps, state.main_current_a, state.tension_n,
                          state.battery_voltage_v, self._pulling(), self.mode == MODE_LAUNCH,
                          state.cable_accel_mps2 * self.settings.winch.winch_ratio_per_m,
-                         state.main_applied_voltage_v, reel_in)
+                         state.main_applied_voltage_v, reel_in, _adaptive_tension_max(self))
         return self.limits.apply(main_v, storage_v, x)
 
     def _account(self, t_s: float, dt: float, state: StateEstimate) -> None:
@@ -337,6 +337,11 @@ def _reel_out_pitch(pm: PhaseMachine) -> Optional[float]:
     return None
 
 
+def _adaptive_tension_max(pm: PhaseMachine) -> float:
+    """ADAPTIVE's own tension bound (adaptive.tension_max_n), 0 in the other modes."""
+    return pm.settings.adaptive.tension_max_n if pm.mode == MODE_ADAPTIVE else 0.0
+
+
 def _reeling_in(pm: PhaseMachine) -> bool:
     return pm.mode == MODE_RETRIEVE or (pm.mode in CYCLING_MODES and pm.phase == PHASE_REEL_IN)
 
@@ -345,7 +350,8 @@ def _pitch_rules(pm: PhaseMachine, pitch: float, fresh: Optional[StateEstimate],
     """The law's pitch through the reel-out governor and the cable-overrun override; (pitch, LIMIT_* flags)."""
     flags = 0
     if pm.mode in FLYING_MODES:
-        pitch, flags = pm.envelope.pitch(pitch, _reel_out_pitch(pm), fresh, dt)
+        governed = pm.settings.envelope.enabled or _adaptive_tension_max(pm) > 0.0
+        pitch, flags = pm.envelope.pitch(pitch, _reel_out_pitch(pm) if governed else None, fresh, dt)
     if pm.mode == MODE_ADAPTIVE and pm.cycle.airspeed_low:
         flags |= L.LIMIT_AIRSPEED_LOW
     if pm.mode not in FLYING_MODES and pm.mode != MODE_FAULT:

@@ -137,6 +137,10 @@ class AdaptiveSettings:      # adaptive.py
                                              'target (the trim\'s proportional part, slack side only), rad/N',
                                              0.0, 0.2)
     retrieve_tension_n: float = setting(12.0, 'reel-in tension target of the pitch trim, N', 0.0, 500.0)
+    tension_max_n: float = setting(150.0, 'ADAPTIVE flies inside this tension (Table 7.5: 150 N): the reel-out '
+                                   'governor (envelope) and the tension cap (limits) act in ADAPTIVE at this bound '
+                                   'whatever envelope.enabled and limits.tension_max_n say (0: as in the other '
+                                   'modes)', 0.0, 2000.0)
     retrieve_tension_share: float = setting(0.6, 'the reel-in tension target at most this share of the pull the '
                                             'highest reel-in current makes (k K_t reel_in_current_max_a; above '
                                             'it the drum stands still)', 0.05, 1.0)
@@ -177,11 +181,12 @@ class EnvelopeSettings:      # envelope.py: the reel-out governor, AUTO's and AD
                             'tension is high (false: the laws alone)')
     tension_high_n: float = setting(135.0, 'above this estimated reel-out tension the pitch trim comes down, N '
                                     '(Table 7.5: 150)', 10.0, 2000.0)
-    voltage_fraction: float = setting(0.85, 'and above this fraction of the fastest reel-out the drive brakes at its '
+    voltage_fraction: float = setting(0.95, 'and above this fraction of the fastest reel-out the drive brakes at its '
                                       'current (eq 3.25)', 0.1, 1.0)
     excess_full: float = setting(0.2, 'an excess of this fraction of its bound trims at the full rate', 0.01, 10.0)
-    trim_down_rad_per_s: float = setting(0.08, 'fastest pitch-down trim rate, rad/s', 0.0, 5.0)
-    trim_recover_rad_per_s: float = setting(0.004, 'trim recovery rate once well inside both bounds, rad/s',
+    trim_down_rad_per_s: float = setting(0.5, 'fastest pitch-down trim rate, rad/s', 0.0, 5.0)
+    trim_recover_rad_per_s: float = setting(0.02, 'trim recovery rate while the ceiling holds the pitch and both are '
+                                            'inside their bounds (in proportion to the margin), rad/s',
                                             0.0, 5.0)
     trim_min_rad: float = setting(-20 * DEG, 'the largest pitch-down trim, rad', -1.0, 0.0)
     pitch_min_rad: float = setting(-6 * DEG, 'lowest trimmed pitch set-point, rad', -0.5, 0.6)
