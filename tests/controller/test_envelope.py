@@ -135,3 +135,17 @@ def test_an_excess_while_the_pitch_slews_up_brings_the_ceiling_down_from_where_t
     rising = OUT - 0.15
     pitch, flags = fly(env, est(tension=1.5 * E.tension_high_n), 0.5, pitch=rising)
     assert pitch < rising and flags == LIMIT_ENVELOPE
+
+
+def test_in_turbulence_the_tension_bound_comes_down_by_the_reel_outs_own_spread():
+    """Swings of +-20 N about a mean the current holds: the bound keeps tension_margin_sigmas of them under
+    tension_high_n, and the trim acts on a mean that in steady wind it would leave alone."""
+    env = Envelope(E, S.winch)
+    steady = E.tension_high_n - 10.0
+    fly(env, est(tension=steady), 30.0)
+    assert env.tension_bound_n() == pytest.approx(E.tension_high_n)
+    assert env.trim_rad == 0.0
+    for i in range(int(60.0 / 0.02)):
+        env.pitch(OUT, OUT, est(tension=steady + (20.0 if i % 2 else -20.0)), 0.02)
+    assert env.tension_bound_n() == pytest.approx(E.tension_high_n - E.tension_margin_sigmas * 20.0, abs=1.0)
+    assert env.trim_rad < -0.05

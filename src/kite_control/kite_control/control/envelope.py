@@ -19,6 +19,7 @@ from __future__ import annotations
 from typing import Optional, Tuple
 
 from kite_control.control.settings import EnvelopeSettings
+from kite_control.control.tension_spread import TensionSpread
 from kite_control.estimation.base import StateEstimate
 from kite_model.contract import LIMIT_ENVELOPE
 from kite_model.winch_settings import WinchSettings
@@ -34,7 +35,14 @@ class Envelope:
         self.excess_lp = -1.0
         self.reason = ''
         self.carried_rad: Optional[float] = None   # the last reel-out's ceiling, held into the turn
+        self.spread = TensionSpread()               # the reel-out tension's own swings (turbulence)
+        self._reeling_out = False
 
+    def tension_bound_n(self) -> float:
+        """envelope.tension_high_n less the learned spread's margin: in turbulence the swings above the mean
+        are what passes Table 7.5's 150 N."""
+        s = self.s
+        return max(0.5 * s.tension_high_n, s.tension_high_n - s.tension_margin_sigmas * self.spread.spread_n)
 
     def drive_speed_mps(self, st: StateEstimate) -> float:
         """The fastest reel-out the drive still brakes at its present current (eq 3.25), m/s."""
@@ -46,7 +54,7 @@ class Envelope:
         """The worse of speed and tension beyond their bounds, as a fraction of the bound (<= 0: inside)."""
         s = self.s
         v_gov = s.voltage_fraction * self.drive_speed_mps(st)
-        return max(st.cable_speed_mps / v_gov - 1.0, st.tension_n / s.tension_high_n - 1.0)
+        return max(st.cable_speed_mps / v_gov - 1.0, st.tension_n / self.tension_bound_n() - 1.0)
 
     def pitch(self, pitch_law: float, reel_out_pitch: Optional[float], st: Optional[StateEstimate],
               dt: float) -> Tuple[float, int]:
@@ -54,7 +62,11 @@ class Envelope:
         reeling out and governed, else None; st: a fresh estimate or None (the trim is then held)."""
         s = self.s
         if reel_out_pitch is None:
+            self._reeling_out = False
             return self._carry(pitch_law)
+        if not self._reeling_out:
+            self._reeling_out = True
+            self.spread.start()
         if self.trim_rad is None:
             # the first reel-out in an unknown wind starts from the pitch the glider has and learns up
             self.trim_rad = min(0.0, max(s.trim_min_rad, pitch_law - reel_out_pitch))
@@ -78,6 +90,7 @@ class Envelope:
     def _learn(self, st: StateEstimate, dt: float, law_offset_rad: float) -> None:
         """law_offset_rad: the law's pitch less its reel-out set-point (below 0 while it slews up)."""
         s = self.s
+        self.spread.update(st.tension_n, dt)
         self.excess_lp += (self.excess(st) - self.excess_lp) * min(1.0, dt / EXCESS_TAU_S)
         e = self.excess_lp
         if e > 0.0:
@@ -87,7 +100,7 @@ class Envelope:
             self.trim_rad = max(s.trim_min_rad, self.trim_rad)
             self.reason = (f'reel-out {st.cable_speed_mps:.1f} m/s (the drive brakes to '
                            f'{self.drive_speed_mps(st):.1f}), tension {st.tension_n:.0f} N (bound '
-                           f'{s.tension_high_n:g}): pitch trimmed {self.trim_rad * 57.29578:.1f} deg')
+                           f'{self.tension_bound_n():.0f}): pitch trimmed {self.trim_rad * 57.29578:.1f} deg')
         elif law_offset_rad >= self.trim_rad:
             # recover only while the ceiling holds the pitch: below it the pitch says nothing about the bound
             self.trim_rad = min(0.0, self.trim_rad + s.trim_recover_rad_per_s * min(1.0, -e / s.excess_full) * dt)

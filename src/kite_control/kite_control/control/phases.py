@@ -94,8 +94,8 @@ class PhaseMachine:
         self.accounting = getattr(self, 'accounting', None) or CycleAccounting()
         old_env = getattr(self, 'envelope', None)
         self.envelope = Envelope(s.envelope, s.winch)
-        if old_env is not None:          # the trim it holds survives a set-point change
-            self.envelope.trim_rad = old_env.trim_rad
+        if old_env is not None:          # the trim and the spread it learnt survive a set-point change
+            self.envelope.trim_rad, self.envelope.spread = old_env.trim_rad, old_env.spread
         self.overhead = getattr(self, 'overhead', None) or OverheadGuard(s.overhead)
         self.overhead.s = s.overhead     # a set-point change mid reel-in keeps what the reel-in has seen
         self.reactions = getattr(self, 'reactions', None) or Reactions(s)

@@ -179,8 +179,10 @@ class SpoilerSettings:       # spoiler.py, thesis 5.3 (ADAPTIVE's reel-in)
 class EnvelopeSettings:      # envelope.py: the reel-out governor, AUTO's and ADAPTIVE's alike
     enabled: bool = setting(False, 'trim the reel-out pitch down while the drive cannot brake the reel-out or the '
                             'tension is high (false: the laws alone)')
-    tension_high_n: float = setting(135.0, 'above this estimated reel-out tension the pitch trim comes down, N '
-                                    '(Table 7.5: 150)', 10.0, 2000.0)
+    tension_high_n: float = setting(145.0, 'above this estimated reel-out tension the pitch trim comes down, N '
+                                    '(Table 7.5: 150; gear 2 holds ~133 N at its 26 A set-point)', 10.0, 2000.0)
+    tension_margin_sigmas: float = setting(1.0, 'the tension bound comes down by this many standard deviations of the '
+                                           'reel-out tension (its swings in turbulence)', 0.0, 10.0)
     voltage_fraction: float = setting(0.95, 'and above this fraction of the fastest reel-out the drive brakes at its '
                                       'current (eq 3.25)', 0.1, 1.0)
     excess_full: float = setting(0.2, 'an excess of this fraction of its bound trims at the full rate', 0.01, 10.0)
