@@ -122,7 +122,7 @@ def _summary_line(rows: list, doc: dict) -> str:
     return (f"{len(rows)} runs, {n_safe} safe (AUTO {by['auto']}, ADAPTIVE {by['adaptive']} of "
             f"{len(rows) // 2} each); wall {doc['wall_s']:.0f} s with {doc['jobs']} jobs, load "
             f"{doc['load_average_before'][0]:.1f} before, {doc['load_average_after'][0]:.1f} after\n\n"
-            + _issue_line(rows))
+            + _issue_line(rows) + '\n\n' + _limits_line(rows))
 
 
 def steady_wind_mps(case: str):
@@ -148,6 +148,31 @@ def _issue_line(rows: list) -> str:
             f"{sum(r['slack_per_600s'] <= 0.5 for r in ad)} of {len(ad)}; AUTO: "
             f"{sum(a['crashed'] for a in auto.values())} of {len(auto)} crash, slack <= 0.5 s per 600 s in "
             f"{sum(a['slack_per_600s'] <= 0.5 for a in auto.values())}")
+
+
+DRIVER_TRIP_A = 29.0      # the driver's overcurrent trip (docs/driver.md); the batch runner has none
+
+
+def _limits_line(rows: list) -> str:
+    """Table 7.5's band and the driver's trip: ADAPTIVE's totals, its cells short of safe only by < 1 s outside the
+    band, and how many of the cells under 1.5x AUTO have an AUTO run that itself passes the trip or 150 N."""
+    ok = [r for r in rows if 'error' not in r]
+    ad = [r for r in ok if r['mode'] == 'adaptive']
+    auto = {(r['case'], r['estimator']): r for r in ok if r['mode'] == 'auto'}
+    noise = [r for r in ad if '6.9 noise' in r['case']]
+    near = [r for r in ad if not r['safe'] and not r['crashed'] and r['stall_time_s'] == 0.0
+            and r['slack_per_600s'] <= 0.5 and r['tension_below_5n_s'] + r['tension_above_150n_s'] < 1.0]
+    short = [a for r in ad if (a := auto.get((r['case'], r['estimator']))) and a['mean_elec_power_w'] > 0.0
+             and r['mean_elec_power_w'] < 1.5 * a['mean_elec_power_w']]
+    unsafe_auto = [a for a in short if a['peak_main_current_a'] > DRIVER_TRIP_A or a['tension_above_150n_s'] > 0.5]
+    return (f"Table 7.5 and the driver's {DRIVER_TRIP_A:g} A trip: ADAPTIVE above 150 N "
+            f"{sum(r['tension_above_150n_s'] for r in ad):.1f} s in all (6.9 noise cells "
+            f"{sum(r['tension_above_150n_s'] for r in noise):.1f} s), below 5 N "
+            f"{sum(r['tension_below_5n_s'] for r in ad):.1f} s, peak current "
+            f"{max(r['peak_main_current_a'] for r in ad):.0f} A, "
+            f"{sum(r['peak_main_current_a'] > DRIVER_TRIP_A for r in ad)} of {len(ad)} cells past the trip; "
+            f"{len(near)} more ADAPTIVE cells short of safe only by < 1 s outside 5-150 N; of the {len(short)} cells "
+            f"under 1.5x AUTO, {len(unsafe_auto)} have an AUTO run past the trip or > 0.5 s above 150 N")
 
 
 def figure(rows: list) -> None:
