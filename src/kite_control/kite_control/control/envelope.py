@@ -7,7 +7,8 @@ pulling harder runs the drum past it and the current, and so the tension, is no 
 glider's pitch can then bring the pull down (thesis 4.4: "the elevator is used for controlling the pitch and
 hence tether tension"). The trim lowers the ceiling of the reel-out pitch (the law's reel-out set-point plus
 the trim) while the reel-out speed is above envelope.voltage_fraction of that speed or the estimated tension
-above envelope.tension_high_n (low-passed faster than the glider's pitch responds), and recovers, in proportion
+above its bound (envelope.tension_high_n less envelope.tension_margin_sigmas of the reel-out tension's spread;
+low-passed faster than the glider's pitch responds), and recovers, in proportion
 to the margin, only while the ceiling holds the pitch down (below it the pitch says nothing about the bounds);
 it is kept from cycle to cycle, so that a strong wind's first reel-out teaches the next ones, and its ceiling
 holds into the reel-in until the law's pitch comes below it. A ceiling, not an offset: the pitch-up out of a
