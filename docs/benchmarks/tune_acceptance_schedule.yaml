@@ -5,38 +5,38 @@ mode: adaptive
 points:
 - wind_mps: 22.0
   set:
-    adaptive.tension_per_speed2: 15.239892571447728
-    adaptive.pitch_deploy_rad: 0.398174490570453
-    adaptive.reel_in_speed_mps: 4.7064684842928495
-    adaptive.reel_in_current_max_a: 10.943330035598631
-    adaptive.pitch_retrieve_rad: 0.11052785640895979
-    adaptive.retrieve_tension_n: 23.33513588812065
-    adaptive.pitch_trim_rad_per_n_s: 0.0038607580241276818
-    adaptive.pitch_rate_rad_per_s: 0.05840322726676275
-    adaptive.min_airspeed_mps: 18.47691759726049
-    envelope.tension_high_n: 138.15075474795117
-    adaptive.cable_max_m: 244.04084718061193
-    cycle.cable_min_m: 115.18888309103437
-    spoiler.fraction: 0.042213964405624534
+    adaptive.tension_per_speed2: 6.766730391584443
+    adaptive.pitch_deploy_rad: 0.4888572328216887
+    adaptive.reel_in_speed_mps: 2.8363391824659123
+    adaptive.reel_in_current_max_a: 13.494671762194864
+    adaptive.pitch_retrieve_rad: 0.07239581223446843
+    adaptive.retrieve_tension_n: 22.702745663123345
+    adaptive.pitch_trim_rad_per_n_s: 0.00245103304836263
+    adaptive.pitch_rate_rad_per_s: 0.09497492294673963
+    adaptive.min_airspeed_mps: 18.860576160089302
+    envelope.tension_high_n: 137.4598642332278
+    adaptive.cable_max_m: 249.5170138590118
+    cycle.cable_min_m: 63.9416647178191
+    spoiler.fraction: 0.3665627813109607
 - wind_mps: 25.0
   set:
-    adaptive.tension_per_speed2: 15.098973138701572
-    adaptive.pitch_deploy_rad: 0.45753958852763976
-    adaptive.reel_in_speed_mps: 3.905240732886521
-    adaptive.reel_in_current_max_a: 17.383226845585263
-    adaptive.pitch_retrieve_rad: 0.01850040382363142
-    adaptive.retrieve_tension_n: 26.711845132442633
-    adaptive.pitch_trim_rad_per_n_s: 0.007924909967307804
-    adaptive.pitch_rate_rad_per_s: 0.09857703679496391
-    adaptive.min_airspeed_mps: 22.791382926162232
-    envelope.tension_high_n: 128.5670003092521
-    adaptive.cable_max_m: 233.21318139579338
-    cycle.cable_min_m: 62.02044394169612
-    spoiler.fraction: 0.3986383808636852
+    adaptive.tension_per_speed2: 11.709557252436976
+    adaptive.pitch_deploy_rad: 0.3687800460645728
+    adaptive.reel_in_speed_mps: 3.5169910826068196
+    adaptive.reel_in_current_max_a: 16.054134927315683
+    adaptive.pitch_retrieve_rad: 0.04171633587002751
+    adaptive.retrieve_tension_n: 26.425058362984277
+    adaptive.pitch_trim_rad_per_n_s: 0.004885239727481792
+    adaptive.pitch_rate_rad_per_s: 0.12135111117086503
+    adaptive.min_airspeed_mps: 20.6208244233564
+    envelope.tension_high_n: 149.9544691494925
+    adaptive.cable_max_m: 237.61110270216227
+    cycle.cable_min_m: 77.85398370030414
+    spoiler.fraction: 0.4382509392123882
 about:
   scenario: thesis-6.4c
   scenario_sha256: 3016b1440c690cdc0b7bde24d7018b20e263f1c8d90264e442679b60847ac96d
-  git_commit: f4d7827e154d9eab3435b368aa2da3cae711c0ea
+  git_commit: 5fb98db892939af101a23be7b67da3d3cd56300c
   fixed_overrides:
   - wind.noise_psd=[0.05,0.05,0.005]
   training_seeds:
@@ -60,14 +60,14 @@ about:
   validate_duration: 600.0
   points:
   - wind_mps: 22.0
-    trial: 108
-    search_w: 58.32659410159437
-    select_w: 58.614216184641435
+    trial: 106
+    search_w: 69.70787203041061
+    select_w: 69.95707466827679
     feasible_on_selection_seeds: false
     incumbent: false
   - wind_mps: 25.0
-    trial: 145
-    search_w: 119.78406199728104
-    select_w: 120.00613911585286
+    trial: 107
+    search_w: 90.28949333560384
+    select_w: 91.35442261764497
     feasible_on_selection_seeds: true
     incumbent: false
