@@ -55,8 +55,19 @@ def test_node_starts_and_stops_on_sigint(watcher, package, exe):
         finally:
             if proc.alive():
                 proc.stop(1)
-    # Its goodbye (Fast DDS's participant removal, best effort) can be lost on a loaded machine: then the node
-    # leaves the graph when its lease runs out (Fast DDS default 20 s), not before; the watcher's participant checks
-    # the lease on its own timer, late on a loaded machine (a fresh-clone run saw more than 30 s once)
-    assert wait_for(lambda: name not in [n for n, _ in watcher.node.get_node_names_and_namespaces()],
-                    2 * FASTDDS_LEASE_S + 10), f'{exe} still on the graph {2 * FASTDDS_LEASE_S + 10} s after it exited'
+    # Its goodbye (Fast DDS's participant removal, best effort) can be lost on a loaded machine; the watcher then
+    # keeps the node until the lease runs out, which a fresh-clone CI run saw take more than 50 s. A participant that
+    # joins after the exit cannot learn of a process that is gone: once it has found the watcher, the node must be
+    # absent from its graph.
+    if not wait_for(lambda: name not in _node_names(watcher), FASTDDS_LEASE_S + 5):
+        late = Watcher(f'exe_test_late_{os.getpid()}')
+        try:
+            assert late.wait_for_node(watcher.node.get_name(), 30), 'a new participant found no peer in 30 s'
+            assert not late.wait_for(lambda: name in _node_names(late), 3.0), \
+                f'{exe} is on the graph of a participant that joined after it exited'
+        finally:
+            late.close()
+
+
+def _node_names(w: Watcher):
+    return [n for n, _ in w.node.get_node_names_and_namespaces()]
