@@ -143,6 +143,27 @@ def test_the_adaptive_reel_in_slows_as_the_tether_nears_the_vertical():
     assert at(0.0, link=False) == 1.0        # no telemetry: the speed loop alone
 
 
+def test_the_adaptive_reel_out_brakes_harder_as_the_airspeed_falls_toward_the_stall():
+    """In a light wind the T = c v^2 law pays out until the apparent wind is below the stall (16 m/s: 15.0 m/s
+    at 1.35 m/s): below reel_out_airspeed_mps the brake grows with the deficit, so the drum slows or holds."""
+    from kite_control.control.adaptive import AdaptivePolicy
+    from kite_control.control.glider import GliderInfo
+    from kite_control.control.settings import ControllerSettings
+    s = ControllerSettings()
+    a = s.adaptive
+    pol = AdaptivePolicy(a, s.winch, s.limits, s.cycle)
+    law = pol.reel_out_current_a(1.35)
+
+    def at(airspeed_mps, link=True):
+        return pol.reel_out_current_a(1.35, GliderInfo(0.0, link, 50.0, airspeed_mps))
+
+    assert at(a.reel_out_airspeed_mps + 3.0) == pytest.approx(law)       # enough apparent wind: the law alone
+    assert at(a.reel_out_airspeed_mps - 1.0) == pytest.approx(law + a.reel_out_airspeed_gain_a_per_mps)
+    assert at(a.reel_out_airspeed_mps - 2.0) == pytest.approx(law + 2.0 * a.reel_out_airspeed_gain_a_per_mps)
+    assert at(10.0, link=False) == pytest.approx(law)                   # no telemetry: no airspeed to go by
+    assert at(1.0) == pytest.approx(s.limits.main_current_peak_a)        # never past the peak current
+
+
 def test_the_adaptive_reel_in_pitch_trim_moves_down_no_faster_than_it_can_move_up():
     # the pull right after the brake (here 150 N against a 12 N target) must not wind the pitch to its floor
     from kite_control.control.adaptive import AdaptivePolicy

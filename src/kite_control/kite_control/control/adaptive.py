@@ -86,13 +86,16 @@ class AdaptivePolicy:
         return min(s.retrieve_tension_n + s.retrieve_margin_sigmas * self.spread.spread_n,
                    s.retrieve_tension_share * pull_n)
 
-    def reel_out_current_a(self, cable_speed_mps: float) -> float:
+    def reel_out_current_a(self, cable_speed_mps: float, glider: Optional[GliderInfo] = None) -> float:
         """|i| = c v^2 / (k K_t) (eq 3.24 at steady speed): the tension-speed law that holds Loyd's ratio in any
-        wind."""
+        wind; plus a brake in proportion to the airspeed's deficit below reel_out_airspeed_mps (the glider's
+        apparent wind is the wind less the pay-out speed: in a light wind the law would pay out into a stall)."""
         s, w = self.s, self.winch
         v = max(0.0, cable_speed_mps)
         self.target_speed_mps = v
         i = s.tension_per_speed2 * v * v / w.tension_per_amp_n_per_a
+        if glider is not None and glider.link_ok and glider.airspeed_mps > 0.0:
+            i += s.reel_out_airspeed_gain_a_per_mps * max(0.0, s.reel_out_airspeed_mps - glider.airspeed_mps)
         return max(s.min_current_a, min(self.limits.main_current_peak_a, i))
 
     def reel_in_current_a(self, cable_speed_mps: float, battery_voltage_v: float, dt_s: float,

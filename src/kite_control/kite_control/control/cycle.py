@@ -92,7 +92,7 @@ class Cycle:
         ad, w, now = self.adaptive, self.s.winch, self.now
         ad.wind.update(glider, st.cable_length_m, st.cable_speed_mps, dt)
         if self.phase == PHASE_REEL_OUT:
-            now.deploy_current_a = ad.reel_out_current_a(st.cable_speed_mps)
+            now.deploy_current_a = ad.reel_out_current_a(st.cable_speed_mps, glider)
         elif not self.reeling_in and st.cable_speed_mps > self.s.adaptive.brake_speed_mps:
             # the reel-in begins by braking the drum at the peak current (this still generates) while the pitch
             # comes down at its slew rate: at the reel-in current alone the unloaded drum overruns the glider. Down

@@ -118,6 +118,10 @@ class StallSettings:         # supervision.py
 class AdaptiveSettings:      # adaptive.py
     tension_per_speed2: float = setting(9.0, 'reel-out law T = c*v^2: c, N*s^2/m^2', 0.1, 100.0)
     min_current_a: float = setting(2.0, 'lowest main current magnitude, A', 0.0, 40.0)
+    reel_out_airspeed_mps: float = setting(18.0, 'the reel-out brakes harder while the airspeed is below this '
+                                           '(stall at 15 m/s), m/s', 0.0, 60.0)
+    reel_out_airspeed_gain_a_per_mps: float = setting(4.0, 'reel-out current added per m/s of airspeed below '
+                                                      'reel_out_airspeed_mps, A/(m/s)', 0.0, 100.0)
     reel_in_speed_mps: float = setting(4.1, 'reel-in speed target, m/s', 0.1, 20.0)
     reel_in_angle_full_rad: float = setting(0.3, 'the reel-in runs at full speed while the tether is at least this far '
                                             'from the vertical, rad', 0.0, 1.5)
