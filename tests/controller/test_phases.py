@@ -403,6 +403,8 @@ def test_adaptive_pitch_comes_down_when_airspeed_is_low():
     assert fast.last.pitch_setpoint_rad == pytest.approx(S.adaptive.pitch_deploy_rad)
     assert slow.last.pitch_setpoint_rad == pytest.approx(S.adaptive.pitch_deploy_rad - guard)
     assert slow.limit_flags & P.L.LIMIT_AIRSPEED_LOW and not fast.limit_flags & P.L.LIMIT_AIRSPEED_LOW
+    # and the reel-out brakes harder (more current, a lower voltage at the same drum speed: Figure 10.8)
+    assert slow.last.main_voltage_v < fast.last.main_voltage_v - 0.1
 
 
 def test_settings_refuse_bad_values_with_reason():

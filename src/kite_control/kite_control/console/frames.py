@@ -20,7 +20,7 @@ LIMIT_TEXT = {
     C.LIMIT_STALE_ESTIMATE: 'winch state stale', C.LIMIT_LINK_LOST: 'autopilot link lost',
     C.LIMIT_DRIVER_FAULT: 'driver fault', C.LIMIT_CABLE_BREAK: 'cable break', C.LIMIT_STALL: 'glider stall',
     C.LIMIT_TENSION_HIGH: 'current capped at the 150 N tension limit',
-    C.LIMIT_AIRSPEED_LOW: 'pitch lowered: airspeed near the stall',
+    C.LIMIT_AIRSPEED_LOW: 'airspeed near the stall: pitch lowered, reel-out braked',
     C.LIMIT_ENVELOPE: 'reel-out pitch trimmed to hold tension and speed in bounds',
     C.LIMIT_OVERHEAD: 'glider past the winch: AUTO ended the reel-in early',
 }

@@ -70,6 +70,7 @@ class AdaptivePolicy:
                                adaptive.min_current_a, adaptive.reel_in_current_max_a)
         self.pitch_in_rad = adaptive.pitch_retrieve_rad
         self.target_speed_mps = 0.0
+        self.airspeed_brake_a = 0.0      # what the reel-out's airspeed brake adds now, A
         self.spread = TensionSpread()
 
     def start_phase(self) -> None:
@@ -94,8 +95,11 @@ class AdaptivePolicy:
         v = max(0.0, cable_speed_mps)
         self.target_speed_mps = v
         i = s.tension_per_speed2 * v * v / w.tension_per_amp_n_per_a
+        self.airspeed_brake_a = 0.0
         if glider is not None and glider.link_ok and glider.airspeed_mps > 0.0:
-            i += s.reel_out_airspeed_gain_a_per_mps * max(0.0, s.reel_out_airspeed_mps - glider.airspeed_mps)
+            self.airspeed_brake_a = s.reel_out_airspeed_gain_a_per_mps * max(0.0, s.reel_out_airspeed_mps -
+                                                                              glider.airspeed_mps)
+        i += self.airspeed_brake_a
         return max(s.min_current_a, min(self.limits.main_current_peak_a, i))
 
     def reel_in_current_a(self, cable_speed_mps: float, battery_voltage_v: float, dt_s: float,

@@ -38,7 +38,7 @@ class Cycle:
         self.now = SetPoints.of(settings)
         self.phase = PHASE_NONE
         self.reeling_in = False    # ADAPTIVE: the reel-in's brake has handed over to the speed loop
-        self.airspeed_low = False  # ADAPTIVE: its airspeed guard lowers the pitch now (LIMIT_AIRSPEED_LOW)
+        self.airspeed_low = False  # ADAPTIVE: the airspeed lowers its pitch or brakes its reel-out (LIMIT_AIRSPEED_LOW)
 
     def carry_over(self, old: 'Cycle') -> None:
         """A set-point change rebuilds the cycle: its phase, what ADAPTIVE learned and runs now are kept."""
@@ -109,7 +109,7 @@ class Cycle:
         now.pitch_deploy_rad = ad.pitch_out_rad()
         pitch = pitch_schedule(self.phase, now.pitch_deploy_rad, now.pitch_retrieve_rad)   # Figure 6.4
         guarded = ad.airspeed_guard(pitch, glider)
-        self.airspeed_low = guarded < pitch
+        self.airspeed_low = guarded < pitch or (self.phase == PHASE_REEL_OUT and ad.airspeed_brake_a > 0.0)
         pitch = self.slew.step(guarded, last_pitch, dt)
         if self.phase == PHASE_REEL_OUT and st.motor_speed_radps < 0.0:
             # still reeling in after the switch: no torque (V = back emf; the tension floor adds its small pull),
