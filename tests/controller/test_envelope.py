@@ -149,3 +149,16 @@ def test_in_turbulence_the_tension_bound_comes_down_by_the_reel_outs_own_spread(
         env.pitch(OUT, OUT, est(tension=steady + (20.0 if i % 2 else -20.0)), 0.02)
     assert env.tension_bound_n() == pytest.approx(E.tension_high_n - E.tension_margin_sigmas * 20.0, abs=1.0)
     assert env.trim_rad < -0.05
+
+
+def test_the_tension_bound_never_exceeds_adaptives_own_bound():
+    """A field engineer who lowers adaptive.tension_max_n to 120 N gets a governor that acts at 120 N, not at
+    envelope.tension_high_n's 145 N; at the default 150 N the bound is tension_high_n's."""
+    low, default = Envelope(E, S.winch), Envelope(E, S.winch)
+    for _ in range(int(5.0 / 0.02)):
+        p_low, f_low = low.pitch(OUT, OUT, est(tension=130.0), 0.02, tension_max_n=120.0)
+        p_def, f_def = default.pitch(OUT, OUT, est(tension=130.0), 0.02, tension_max_n=150.0)
+    assert low.tension_bound_n() == pytest.approx(120.0)
+    assert default.tension_bound_n() == pytest.approx(E.tension_high_n)
+    assert p_low < OUT and f_low == LIMIT_ENVELOPE
+    assert p_def == OUT and f_def == 0

@@ -37,13 +37,15 @@ class Envelope:
         self.reason = ''
         self.carried_rad: Optional[float] = None   # the last reel-out's ceiling, held into the turn
         self.spread = TensionSpread()               # the reel-out tension's own swings (turbulence)
+        self.tension_max_n = 0.0                    # ADAPTIVE's own bound (adaptive.tension_max_n), 0: none
         self._reeling_out = False
 
     def tension_bound_n(self) -> float:
-        """envelope.tension_high_n less the learned spread's margin: in turbulence the swings above the mean
-        are what passes Table 7.5's 150 N."""
+        """envelope.tension_high_n (never above ADAPTIVE's own bound) less the learned spread's margin: in
+        turbulence the swings above the mean are what passes Table 7.5's 150 N."""
         s = self.s
-        return max(0.5 * s.tension_high_n, s.tension_high_n - s.tension_margin_sigmas * self.spread.spread_n)
+        high = min(s.tension_high_n, self.tension_max_n) if self.tension_max_n > 0.0 else s.tension_high_n
+        return max(0.5 * high, high - s.tension_margin_sigmas * self.spread.spread_n)
 
     def drive_speed_mps(self, st: StateEstimate) -> float:
         """The fastest reel-out the drive still brakes at its present current (eq 3.25), m/s."""
@@ -58,10 +60,12 @@ class Envelope:
         return max(st.cable_speed_mps / v_gov - 1.0, st.tension_n / self.tension_bound_n() - 1.0)
 
     def pitch(self, pitch_law: float, reel_out_pitch: Optional[float], st: Optional[StateEstimate],
-              dt: float) -> Tuple[float, int]:
+              dt: float, tension_max_n: float = 0.0) -> Tuple[float, int]:
         """(the pitch set-point to send, LIMIT_* flags). reel_out_pitch: the law's reel-out set-point while
-        reeling out and governed, else None; st: a fresh estimate or None (the trim is then held)."""
+        reeling out and governed, else None; st: a fresh estimate or None (the trim is then held);
+        tension_max_n: ADAPTIVE's own bound, which the tension bound never exceeds (0: none)."""
         s = self.s
+        self.tension_max_n = tension_max_n
         if reel_out_pitch is None:
             self._reeling_out = False
             return self._carry(pitch_law)

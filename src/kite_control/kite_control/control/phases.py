@@ -351,7 +351,8 @@ def _pitch_rules(pm: PhaseMachine, pitch: float, fresh: Optional[StateEstimate],
     flags = 0
     if pm.mode in FLYING_MODES:
         governed = pm.settings.envelope.enabled or _adaptive_tension_max(pm) > 0.0
-        pitch, flags = pm.envelope.pitch(pitch, _reel_out_pitch(pm) if governed else None, fresh, dt)
+        pitch, flags = pm.envelope.pitch(pitch, _reel_out_pitch(pm) if governed else None, fresh, dt,
+                                         _adaptive_tension_max(pm))
     if pm.mode == MODE_ADAPTIVE and pm.cycle.airspeed_low:
         flags |= L.LIMIT_AIRSPEED_LOW
     if pm.mode not in FLYING_MODES and pm.mode != MODE_FAULT:
