@@ -456,3 +456,20 @@ def test_adaptive_caps_its_current_at_the_steady_tension_under_its_bound():
     assert flags & LIMIT_TENSION_HIGH
     _, auto_flags = _reel_out_past_the_drive(gov, P.MODE_AUTO)
     assert not auto_flags & LIMIT_TENSION_HIGH
+
+
+def test_adaptive_holds_a_slow_reel_out_when_the_airspeed_is_near_the_stall():
+    """At 0.3 m/s of pay-out the airspeed brake's current needs a voltage below 0 (the back emf is below R|i|),
+    where Figure 10.8 clamps at 0 V and the drum pays on into the stall: V = K_e omega - R|i| holds it. With
+    airspeed to spare, the law's small current at a positive voltage."""
+    out = {}
+    for va in (14.0, 25.0):
+        pm = P.PhaseMachine(S)
+        pm.update(0.0, state(t=0.0, length=220.0), glider(t=0.0, airspeed=va))
+        assert pm.request_mode(P.MODE_ADAPTIVE)[0]
+        for i in range(1, 50):
+            d = pm.update(0.02 * i, state(t=0.02 * i, length=220.0, speed=0.3), glider(t=0.02 * i, airspeed=va))
+        assert pm.phase == PHASE_REEL_OUT
+        out[va] = d.main_voltage_v
+    assert out[14.0] < -0.2
+    assert out[25.0] > 0.5

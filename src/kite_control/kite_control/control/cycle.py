@@ -115,4 +115,9 @@ class Cycle:
             # still reeling in after the switch: no torque (V = back emf; the tension floor adds its small pull),
             # so the glider's pull reverses the drum (Figure 10.8's 0 V would brake it against the glider)
             return w.k_e_vs_per_rad * st.motor_speed_radps, self.drives.storage(st, dt), pitch
+        if self.phase == PHASE_REEL_OUT and ad.airspeed_brake_a > 0.0:
+            # the airspeed brake holds the drum: V = K_e omega - R |i| (eq 3.25) below 0 V too, where Figure 10.8
+            # clamps at 0 V and its current, the back emf's, falls with the speed it should stop (16 m/s: a stall)
+            v = w.k_e_vs_per_rad * st.motor_speed_radps - w.resistance_ohm * now.deploy_current_a
+            return v, self.drives.storage(st, dt), pitch
         return self._drive(dt, st, pitch)
