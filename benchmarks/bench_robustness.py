@@ -18,6 +18,7 @@ import re
 import time
 
 from kite_tools.batch import run
+from kite_winch_driver.safety_settings import SafetySettings
 
 NOISE = 'wind.noise_psd=[0.05, 0.05, 0.005]'          # thesis 6.9, the combined disturbance
 MODES = ('auto', 'adaptive')
@@ -150,7 +151,7 @@ def _issue_line(rows: list) -> str:
             f"{sum(a['slack_per_600s'] <= 0.5 for a in auto.values())}")
 
 
-DRIVER_TRIP_A = 29.0      # the driver's overcurrent trip (docs/driver.md); the batch runner has none
+DRIVER_TRIP_A = SafetySettings().main_peak_current_a     # the driver's overcurrent trip; the batch runner has none
 
 
 def _limits_line(rows: list) -> str:

@@ -48,6 +48,14 @@ def test_deploy_law_figure_10_8_clamps_to_zero():
     assert deploy_voltage(20.0 * R / KE, -20.0, R, KE) == 0.0
 
 
+def test_deploy_law_unclamped_holds_a_slow_drum_with_the_set_current():
+    # ADAPTIVE's airspeed brake: below 0 V the steady motor equation still gives the set current
+    v = deploy_voltage(50.0, -20.0, R, KE, clamp_at_zero=False)
+    assert v == pytest.approx(KE * 50.0 - 20.0 * R) and v < 0.0
+    assert (v - KE * 50.0) / R == pytest.approx(-20.0)
+    assert deploy_voltage(400.0, -20.0, R, KE, clamp_at_zero=False) == pytest.approx(16.1)
+
+
 def test_stop_ramp_figure_10_12():
     assert stop_voltages(0.0, 16.0, -12.0) == pytest.approx((16.0, -12.0))
     assert stop_voltages(0.75, 16.0, -12.0) == pytest.approx((8.0, -6.0))

@@ -82,9 +82,10 @@ class Cycle:
                                                                self.now.pitch_retrieve_rad))   # Figure 6.4
         return vm, vs, pitch, turned
 
-    def _drive(self, dt: float, st: StateEstimate, pitch: float) -> Tuple[float, float, float]:
+    def _drive(self, dt: float, st: StateEstimate, pitch: float, hold: bool = False) -> Tuple[float, float, float]:
         if self.phase == PHASE_REEL_OUT:
-            return self.drives.deploy(st, self.now.deploy_current_a), self.drives.storage(st, dt), pitch
+            return (self.drives.deploy(st, self.now.deploy_current_a, clamp_at_zero=not hold),
+                    self.drives.storage(st, dt), pitch)
         return self.drives.retrieve(st, dt, self.now.retrieve_current_a), self.drives.storage(st, dt), pitch
 
     def _adaptive(self, dt: float, st: StateEstimate, glider: Optional[GliderInfo],
@@ -109,15 +110,13 @@ class Cycle:
         now.pitch_deploy_rad = ad.pitch_out_rad()
         pitch = pitch_schedule(self.phase, now.pitch_deploy_rad, now.pitch_retrieve_rad)   # Figure 6.4
         guarded = ad.airspeed_guard(pitch, glider)
-        self.airspeed_low = guarded < pitch or (self.phase == PHASE_REEL_OUT and ad.airspeed_brake_a > 0.0)
+        braking = self.phase == PHASE_REEL_OUT and ad.airspeed_brake_a > 0.0     # the reel-out's airspeed brake
+        self.airspeed_low = guarded < pitch or braking
         pitch = self.slew.step(guarded, last_pitch, dt)
         if self.phase == PHASE_REEL_OUT and st.motor_speed_radps < 0.0:
             # still reeling in after the switch: no torque (V = back emf; the tension floor adds its small pull),
             # so the glider's pull reverses the drum (Figure 10.8's 0 V would brake it against the glider)
             return w.k_e_vs_per_rad * st.motor_speed_radps, self.drives.storage(st, dt), pitch
-        if self.phase == PHASE_REEL_OUT and ad.airspeed_brake_a > 0.0:
-            # the airspeed brake holds the drum: V = K_e omega - R |i| (eq 3.25) below 0 V too, where Figure 10.8
-            # clamps at 0 V and its current, the back emf's, falls with the speed it should stop (16 m/s: a stall)
-            v = w.k_e_vs_per_rad * st.motor_speed_radps - w.resistance_ohm * now.deploy_current_a
-            return v, self.drives.storage(st, dt), pitch
-        return self._drive(dt, st, pitch)
+        # the airspeed brake holds the drum below 0 V too: at Figure 10.8's 0 V the current is only the back emf's,
+        # and it falls with the speed it should stop
+        return self._drive(dt, st, pitch, hold=braking)

@@ -21,9 +21,10 @@ class Drives:
         self.storage_loop.reset()
         self.retrieve_loop.reset()
 
-    def deploy(self, st: StateEstimate, current_mag_a: float) -> float:
+    def deploy(self, st: StateEstimate, current_mag_a: float, clamp_at_zero: bool = True) -> float:
         w = self.winch
-        return deploy_voltage(st.motor_speed_radps, -current_mag_a, w.resistance_ohm, w.k_e_vs_per_rad)
+        return deploy_voltage(st.motor_speed_radps, -current_mag_a, w.resistance_ohm, w.k_e_vs_per_rad,
+                              clamp_at_zero)
 
     def retrieve(self, st: StateEstimate, dt: float, current_mag_a: float) -> float:
         w = self.winch
