@@ -46,8 +46,9 @@ def _one(job):
     return out
 
 
-def latency(rate_hz: float, seconds: float = 20.0) -> dict:
-    """Full graph for `seconds`; the controller's diagnostics values at the end."""
+def latency(rate_hz: float, seconds: float = 20.0, composed: bool = False) -> dict:
+    """Full graph for `seconds`; the controller's diagnostics values at the end. composed: the estimator and the
+    controller in one process (the estimator_controller executable) instead of one each."""
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'tests'))
     os.environ.setdefault('ROS_DOMAIN_ID', str(10 + os.getpid() % 90))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
@@ -65,14 +66,17 @@ def latency(rate_hz: float, seconds: float = 20.0) -> dict:
     procs = [start_node('kite_sim', 'sim', '-p', 'scenario:=thesis-6.4c', '-p', 'start_airborne:=true',
                         '-p', "set:=['glider.airborne_length_m=80']", '-p', f'mavlink_url:=udpout:127.0.0.1:{port}'),
              start_node('kite_winch_driver', 'winch_driver', '-p', 'backend:=sim'),
-             start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', f'winch.gear_ratio:={gear}'),
-             start_node('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{port}'),
-             start_node('kite_control', 'controller', '-p', 'start_mode:=auto',
-                        '-p', f'control_rate_hz:={rate_hz}', '-p', f'winch.gear_ratio:={gear}',
-                        '-p', 'cycle.cable_min_m:=95.0', '-p', 'cycle.cable_max_m:=115.0',
-                        '-p', 'cycle.deploy_current_a:=20.0', '-p', 'cycle.retrieve_current_a:=5.0',
-                        '-p', 'cycle.pitch_deploy_rad:=0.349', '-p', 'cycle.pitch_retrieve_rad:=0.01745',
-                        '-p', 'cycle.storage_current_a:=0.0')]
+             start_node('kite_control', 'mavlink_bridge', '-p', f'fcu_url:=udpin:127.0.0.1:{port}')]
+    control = ['-p', 'start_mode:=auto', '-p', f'control_rate_hz:={rate_hz}', '-p', f'winch.gear_ratio:={gear}',
+               '-p', 'cycle.cable_min_m:=95.0', '-p', 'cycle.cable_max_m:=115.0',
+               '-p', 'cycle.deploy_current_a:=20.0', '-p', 'cycle.retrieve_current_a:=5.0',
+               '-p', 'cycle.pitch_deploy_rad:=0.349', '-p', 'cycle.pitch_retrieve_rad:=0.01745',
+               '-p', 'cycle.storage_current_a:=0.0']
+    if composed:    # one process, parameters to both nodes (none of these is declared by both but the winch's)
+        procs.append(start_node('kite_control', 'estimator_controller', '-p', 'estimator:=lag', *control))
+    else:
+        procs += [start_node('kite_control', 'estimator', '-p', 'estimator:=lag', '-p', f'winch.gear_ratio:={gear}'),
+                  start_node('kite_control', 'controller', *control)]
     w = Watcher('bench_controller')
     try:
         w.subscribe(DiagnosticArray, '/diagnostics')
@@ -91,7 +95,8 @@ def latency(rate_hz: float, seconds: float = 20.0) -> dict:
         return {'control_rate_hz_set': rate_hz, 'window_s': seconds,
                 'latency_p50_ms': float(vals['latency_p50_ms']), 'latency_p99_ms': float(vals['latency_p99_ms']),
                 'control_rate_hz_achieved': float(vals.get('control_rate_hz', 'nan')), 'mode': vals.get('mode'),
-                'wire': wire, 'load_average': os.getloadavg(), 'controller_status': st.message}
+                'wire': wire, 'load_average': os.getloadavg(), 'controller_status': st.message,
+                'composed': composed}
     finally:
         w.close()
         for p in reversed(procs):
@@ -106,10 +111,27 @@ def main() -> int:
     ap.add_argument('--out', default='docs/benchmarks/controller.json')
     ap.add_argument('--latency-only', action='store_true', help='only the full-graph latency, merged into --out')
     ap.add_argument('--no-latency', action='store_true')
+    ap.add_argument('--composed', action='store_true',
+                    help='the estimator and the controller in one process (estimator_controller)')
+    ap.add_argument('--compare', type=int, default=0, metavar='ROUNDS',
+                    help='with --latency-only: ROUNDS of separate and composed graphs, alternating, into '
+                         '"latency_compare" (the "latency" figures untouched)')
     a = ap.parse_args()
+    if a.latency_only and a.compare:
+        doc = json.load(open(a.out, encoding='utf-8')) if os.path.exists(a.out) else {}
+        runs = [latency(r, composed=c) for _ in range(a.compare) for r in (50.0, 100.0) for c in (False, True)]
+        doc['latency_compare'] = {'runs': runs, 'load_average': os.getloadavg(), 'rounds': a.compare,
+                                  'time': time.strftime('%Y-%m-%d %H:%M:%S')}
+        with open(a.out, 'w', encoding='utf-8') as f:
+            json.dump(doc, f, indent=1, default=str)
+        for r in runs:
+            wire = r.get('wire', {})
+            print(r['control_rate_hz_set'], 'composed' if r.get('composed') else 'separate',
+                  {k: wire.get(k) for k in ('first_use_p50_ms', 'first_use_p99_ms', 'wire_p99_ms')}, r.get('error', ''))
+        return 0
     if a.latency_only:
         doc = json.load(open(a.out, encoding='utf-8')) if os.path.exists(a.out) else {}
-        doc['latency'] = [latency(r) for r in (50.0, 100.0)]
+        doc['latency'] = [latency(r, composed=a.composed) for r in (50.0, 100.0)]
         doc['latency_load_average'] = os.getloadavg()
         with open(a.out, 'w', encoding='utf-8') as f:
             json.dump(doc, f, indent=1, default=str)
@@ -160,7 +182,7 @@ def main() -> int:
            'rated_current': [dict(r, wind_mps=w, mode=m) for (w, m), r in
                              zip([(w, m) for w in RATED_WINDS for m in ('auto', 'adaptive')], rated_rows, strict=True)]}
     if not a.no_latency:
-        doc['latency'] = [latency(r) for r in (50.0, 100.0)]
+        doc['latency'] = [latency(r, composed=a.composed) for r in (50.0, 100.0)]
         doc['latency_load_average'] = os.getloadavg()
     elif os.path.exists(a.out):       # keep the last latency figures, with their own load average
         old = json.load(open(a.out, encoding='utf-8'))

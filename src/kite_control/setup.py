@@ -27,6 +27,7 @@ setup(
         'console_scripts': [
             'estimator = kite_control.nodes.estimator_node:main',
             'controller = kite_control.nodes.controller_node:main',
+            'estimator_controller = kite_control.nodes.estimator_controller_node:main',
             'mavlink_bridge = kite_control.nodes.bridge_node:main',
             'console = kite_control.nodes.console_node:main',
             'recorder = kite_control.nodes.recorder_node:main',

@@ -17,6 +17,8 @@ FASTDDS_LEASE_S = 20.0     # rmw_fastrtps_cpp's participant lease duration (Fast
 NODES = [('kite_sim', 'sim'), ('kite_winch_driver', 'winch_driver'), ('kite_control', 'estimator'),
          ('kite_control', 'controller'), ('kite_control', 'mavlink_bridge'), ('kite_control', 'console'),
          ('kite_control', 'recorder')]
+# Executables that run several of those nodes in one process (composition), by the node names they hold.
+COMPOSED = {('kite_control', 'estimator_controller'): ('estimator', 'controller')}
 
 
 def test_every_installed_executable_is_a_known_node():
@@ -24,7 +26,7 @@ def test_every_installed_executable_is_a_known_node():
     for package in {p for p, _ in NODES}:
         folder = os.path.join(get_package_prefix(package), 'lib', package)
         found |= {(package, f) for f in os.listdir(folder) if f != 'kite'}
-    assert found == set(NODES)
+    assert found == set(NODES) | set(COMPOSED)
 
 
 @pytest.fixture(scope='module')
@@ -67,6 +69,26 @@ def test_node_starts_and_stops_on_sigint(watcher, package, exe):
                 f'{exe} is on the graph of a participant that joined after it exited'
         finally:
             late.close()
+
+
+@pytest.mark.parametrize('package,exe', list(COMPOSED))
+def test_composed_nodes_start_under_their_own_names_and_stop_on_sigint(watcher, package, exe):
+    path = os.path.join(get_package_prefix(package), 'lib', package, exe)
+    ns = f'bt_{exe}_{os.getpid()}'
+    proc = Proc([path, '--ros-args', '-r', f'__ns:=/{ns}'], name=exe)
+    try:
+        for node in COMPOSED[(package, exe)]:
+            assert watcher.wait_for(lambda n=node: (n, f'/{ns}') in watcher.node.get_node_names_and_namespaces(), 30), \
+                f'{exe}: no /{ns}/{node} on the graph:\n{proc.output()}'
+        for node in COMPOSED[(package, exe)]:
+            assert watcher.wait_for_message('/diagnostics', 15, where=lambda m, n=node: any(
+                st.name.rsplit('/', 1)[-1] == n for st in m.status)), \
+                f'{exe}: nothing on /diagnostics from {node}'
+        proc.signal(signal.SIGINT)
+        assert proc.wait(5.0) == 0, proc.output()
+    finally:
+        if proc.alive():
+            proc.stop(1)
 
 
 def _node_names(w: Watcher):
