@@ -10,7 +10,8 @@ never land after the trip's neutral. Readings may carry the time they were taken
 on our monotonic clock): the safety checks judge them by it, not by when the executor got round to them.
 A new fault asks for a neutral write at once through `urgent`
 (default: write now, on the calling thread; the node routes writes from foreign threads to its
-executor) and is reported through on_fault; each encoder event is reported through on_sensors.
+executor) and is reported through on_fault; each encoder event, and each analog reading no encoder event came
+before, is reported through on_sensors.
 
 The field day's parts: the encoder's raw position goes through the cable-length reference (its polarity and
 offset, cable_reference) before the safety sees it; the pulses are mirrored on the wire for a reversed drive
@@ -35,6 +36,9 @@ from kite_winch_driver.safety import Outputs, Readings, Safety, SafetySettings
 
 # A device stamp older than this is not believed (a wrong clock): the reading counts as taken on arrival.
 MAX_READING_AGE_S = 2.0
+# An analog reading is reported when no report came in this fraction of the interval since the last one (an
+# encoder event and the analog reading of the same data interval make one report).
+SILENT_FRACTION = 0.75
 
 
 class DriverCore:
@@ -52,6 +56,7 @@ class DriverCore:
         self.lock = threading.RLock()
         self.write_lock = threading.RLock()
         self.frames = 0
+        self._reported_at = self._analog_at = -math.inf     # reading times of the last report, the last analog
         self.estop_written_at = float('nan')   # clock() when the last e-stop's neutral was written
         w = settings.winch
         self.reference = CableReference(w.gear_ratio, w.capstan_radius_m, w.counts_per_rev,
@@ -79,17 +84,28 @@ class DriverCore:
             self.jogs.note_encoder(t, position, self.reference.sign * int(position_change))
             readings, outputs = replace(self.safety.readings), replace(self.safety.outputs)
             news = self._neutral_if_new_faults()
+            self._reported_at = t
         self._report(news, urgent=True)
         self.on_sensors(readings, outputs)
 
     def on_analog(self, main_ratio: float, storage_ratio: float, battery_sensor_v: float,
                   reading_time_s: Optional[float] = None) -> None:
+        """Reported too when nothing was in most of the last analog interval: with the drum slow or still the
+        encoder is silent, and a command must not wait for (or be computed from) a reading older than that."""
         with self.lock:
             t = self.reading_time(reading_time_s)
             self.safety.on_analog(t, main_ratio, storage_ratio, battery_sensor_v)
             self.jogs.note_analog(t)
             news = self._neutral_if_new_faults()
+            interval = t - self._analog_at if self._analog_at > -math.inf else 0.0     # the first: reported
+            silent = t - self._reported_at > SILENT_FRACTION * interval
+            self._analog_at = t
+            if silent:
+                self._reported_at = t
+            readings, outputs = replace(self.safety.readings), replace(self.safety.outputs)
         self._report(news, urgent=True)
+        if silent:
+            self.on_sensors(readings, outputs)
 
     def on_device(self, device: str, attached: bool, cause: str = '') -> None:
         with self.lock:
