@@ -473,3 +473,24 @@ def test_adaptive_holds_a_slow_reel_out_when_the_airspeed_is_near_the_stall():
         out[va] = d.main_voltage_v
     assert out[14.0] < -0.2
     assert out[25.0] > 0.5
+
+
+def test_adaptive_keeps_the_turn_tension_while_the_drum_still_reels_in_after_the_switch():
+    """Reel-out, the drum still reeling in at 1.5 m/s: the drive pulls adaptive.turn_tension_n's worth of current
+    (eq 3.24) until the glider reverses it. At no torque (0) only the tension floor's 5 N is left, and in the
+    robustness matrix the tension dipped below Table 7.5's 5 N at that moment while the pitch came up."""
+    pulls = {}
+    for turn_n in (0.0, 12.0):
+        s = S.with_values({'adaptive.turn_tension_n': turn_n})
+        w = s.winch
+        pm = P.PhaseMachine(s)
+        pm.update(0.0, state(t=0.0, length=220.0, settings=s), glider(t=0.0))
+        assert pm.request_mode(P.MODE_ADAPTIVE)[0]
+        for i in range(1, 5):
+            st = state(t=0.02 * i, length=220.0, speed=-1.5, tension=20.0, settings=s)
+            d = pm.update(0.02 * i, st, glider(t=0.02 * i))
+        assert pm.phase == PHASE_REEL_OUT
+        emf = w.k_e_vs_per_rad * st.motor_speed_radps
+        pulls[turn_n] = (emf - d.main_voltage_v) / w.resistance_ohm * w.tension_per_amp_n_per_a   # N, eq 3.24-3.25
+    assert pulls[12.0] == pytest.approx(12.0, rel=0.02)
+    assert pulls[0.0] == pytest.approx(s.limits.tension_margin_n, rel=0.02)

@@ -114,9 +114,12 @@ class Cycle:
         self.airspeed_low = guarded < pitch or braking
         pitch = self.slew.step(guarded, last_pitch, dt)
         if self.phase == PHASE_REEL_OUT and st.motor_speed_radps < 0.0:
-            # still reeling in after the switch: no torque (V = back emf; the tension floor adds its small pull),
-            # so the glider's pull reverses the drum (Figure 10.8's 0 V would brake it against the glider)
-            return w.k_e_vs_per_rad * st.motor_speed_radps, self.drives.storage(st, dt), pitch
+            # still reeling in after the switch: only the turn's small pull (V = back emf - R i, eq 3.25), so the
+            # glider's pull reverses the drum (Figure 10.8's 0 V would brake it against the glider); at no torque the
+            # tension dipped below Table 7.5's 5 N while the pitch came up
+            i_turn = self.s.adaptive.turn_tension_n / w.tension_per_amp_n_per_a      # eq 3.24
+            return (w.k_e_vs_per_rad * st.motor_speed_radps - w.resistance_ohm * i_turn, self.drives.storage(st, dt),
+                    pitch)
         # the airspeed brake holds the drum below 0 V too: at Figure 10.8's 0 V the current is only the back emf's,
         # and it falls with the speed it should stop
         return self._drive(dt, st, pitch, hold=braking)

@@ -141,6 +141,9 @@ class AdaptiveSettings:      # adaptive.py
                                              'target (the trim\'s proportional part, slack side only), rad/N',
                                              0.0, 0.2)
     retrieve_tension_n: float = setting(12.0, 'reel-in tension target of the pitch trim, N', 0.0, 500.0)
+    turn_tension_n: float = setting(12.0, 'reel-in -> reel-out turn: the pull kept while the drum still reels in '
+                                   '(above Table 7.5\'s 5 N; 0: no torque, the tension floor\'s pull only), N',
+                                   0.0, 100.0)
     tension_max_n: float = setting(150.0, 'ADAPTIVE flies inside this tension (Table 7.5: 150 N): the reel-out '
                                    'governor (envelope) and the tension cap (limits) act in ADAPTIVE at this bound '
                                    'whatever envelope.enabled and limits.tension_max_n say (0: as in the other '
