@@ -181,14 +181,13 @@ def main() -> int:
            'adaptive_without_spoiler': [dict(r, wind_mps=w) for w, r in zip(WINDS, bare, strict=True)],
            'rated_current': [dict(r, wind_mps=w, mode=m) for (w, m), r in
                              zip([(w, m) for w in RATED_WINDS for m in ('auto', 'adaptive')], rated_rows, strict=True)]}
+    # the last latency figures are kept with their own load average (the comparison always: --compare writes it)
+    old = json.load(open(a.out, encoding='utf-8')) if os.path.exists(a.out) else {}
+    kept = ('latency_compare',) if not a.no_latency else ('latency', 'latency_load_average', 'latency_compare')
+    doc.update({key: old[key] for key in kept if key in old})
     if not a.no_latency:
         doc['latency'] = [latency(r, composed=a.composed) for r in (50.0, 100.0)]
         doc['latency_load_average'] = os.getloadavg()
-    elif os.path.exists(a.out):       # keep the last latency figures, with their own load average
-        old = json.load(open(a.out, encoding='utf-8'))
-        for key in ('latency', 'latency_load_average'):
-            if key in old:
-                doc[key] = old[key]
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
     with open(a.out, 'w', encoding='utf-8') as f:
         json.dump(doc, f, indent=1, default=str)
