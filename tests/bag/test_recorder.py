@@ -32,6 +32,8 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path):
         sent = list(pub.sent)
     finally:
         w.close()
+        if rec.alive():
+            rec.stop()
     bag, seqs = _seqs(str(tmp_path / 'killed'))
     assert bag.truncated, 'a killed recorder cannot have finished its file'
     assert seqs and seqs == list(range(seqs[0], seqs[0] + len(seqs))), 'gaps or reordering'
@@ -62,6 +64,8 @@ def test_sigint_finishes_the_bag_and_new_topics_are_discovered(tmp_path):
         n_cmd, n_other = len(pub.sent), len(other.sent)
     finally:
         w.close()
+        if rec.alive():
+            rec.stop()
     assert n_other > 0
     with AnyReader([tmp_path / 'clean']) as r:  # finished: summary, metadata.yaml
         topics = {c.topic for c in r.connections}
@@ -107,9 +111,10 @@ def test_record_service_stops_and_starts_bags(tmp_path):
         # not recording yet: said on /diagnostics, nothing written
         assert _recorder_values(w, lambda v: v.get('recording') == 'false') is not None, rec.output()
         assert not (tmp_path / 'first').exists()
+        # counted before the request: what is sent while its answer travels back is recorded too
+        started = len(pub.sent)
         r = w.call(SetBool, '/recorder/record', SetBool.Request(data=True), 20)
         assert r.success and 'recording into' in r.message and r.message.endswith('first'), r.message
-        started = len(pub.sent)
         v = _recorder_values(w, lambda v: v.get('recording') == 'true' and int(v.get('messages', 0)) > 50)
         assert v is not None and v['bag'].endswith('first'), rec.output()
         again = w.call(SetBool, '/recorder/record', SetBool.Request(data=True), 20)
@@ -132,6 +137,8 @@ def test_record_service_stops_and_starts_bags(tmp_path):
         assert rec.wait(20) == 0, rec.output()
     finally:
         w.close()
+        if rec.alive():     # a recorder left on the graph would be every later test's subscriber and health row
+            rec.stop()
     _bag1, s1 = _seqs(str(tmp_path / 'first'))
     _bag2, s2 = _seqs(str(tmp_path / 'first_2'))
     assert s1 == list(range(s1[0], s1[0] + len(s1))) and s2 == list(range(s2[0], s2[0] + len(s2)))
