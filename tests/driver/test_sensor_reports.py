@@ -1,6 +1,7 @@
-"""/winch/sensors follows every reading: each encoder event, and each analog reading that no encoder event came
-before (the drum slow or still), so a command is never computed from a reading older than the 8 ms data
-interval (issue 20: with the 10 Hz keep-alive alone, a controller at 50-100 Hz reused readings up to 100 ms old)."""
+"""/winch/sensors follows every reading: each encoder event, and each analog reading with no report in the last 3/4
+of the analog interval (the drum slow or still), so a command is never computed from a reading much older than the
+8 ms data interval (issue 20: with the 10 Hz keep-alive alone, a controller at 50-100 Hz reused readings up to
+100 ms old)."""
 from core_rig import RecordingBackend
 from test_phidget_backend import Clock  # noqa: E402 (tests/driver on the path)
 
@@ -19,7 +20,7 @@ def rig():
     return clock, core, reports
 
 
-def test_a_moving_drum_reports_once_per_encoder_event():
+def test_an_encoder_event_and_the_analog_reading_of_its_interval_make_one_report():
     clock, core, reports = rig()
     for k in range(5):              # event, then the analog reading of the same interval
         clock.t += 0.008
@@ -43,3 +44,22 @@ def test_a_silent_encoder_leaves_the_analog_readings_to_report():
     assert all(abs(i - 3.0) < 0.2 for _, _, i in reports[1:5])
     times = [t for t, _, _ in reports]
     assert max(b - a for a, b in zip(times[:-1], times[1:], strict=True)) < 0.0081
+
+
+def test_an_analog_reading_late_in_an_events_interval_is_reported_too():
+    """The documented price of the rule: a reading 7 ms after the event (more than 3/4 of the interval) carries
+    fresh currents and is sent; one 1 ms after it is not."""
+    clock, core, reports = rig()
+    for k in range(4):
+        clock.t += 0.001
+        core.on_encoder(1000 + k, 1, 8.0, clock.t)
+        clock.t += 0.007
+        core.on_analog(ZERO, ZERO, BATTERY)
+    assert len(reports) == 8
+    clock, core, reports = rig()
+    for k in range(4):
+        clock.t += 0.007
+        core.on_encoder(1000 + k, 1, 8.0, clock.t)
+        clock.t += 0.001
+        core.on_analog(ZERO, ZERO, BATTERY)
+    assert len(reports) == 5    # the device's first analog reading, then one report per event

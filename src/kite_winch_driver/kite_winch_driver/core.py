@@ -10,8 +10,8 @@ never land after the trip's neutral. Readings may carry the time they were taken
 on our monotonic clock): the safety checks judge them by it, not by when the executor got round to them.
 A new fault asks for a neutral write at once through `urgent`
 (default: write now, on the calling thread; the node routes writes from foreign threads to its
-executor) and is reported through on_fault; each encoder event, and each analog reading no encoder event came
-before, is reported through on_sensors.
+executor) and is reported through on_fault; each encoder event, and each analog reading with no report in most of
+the analog interval before it (the encoder silent), is reported through on_sensors.
 
 The field day's parts: the encoder's raw position goes through the cable-length reference (its polarity and
 offset, cable_reference) before the safety sees it; the pulses are mirrored on the wire for a reversed drive

@@ -115,8 +115,8 @@ class Cycle:
         pitch = self.slew.step(guarded, last_pitch, dt)
         if self.phase == PHASE_REEL_OUT and st.motor_speed_radps < 0.0:
             # still reeling in after the switch: only the turn's small pull (V = back emf - R i, eq 3.25), so the
-            # glider's pull reverses the drum (Figure 10.8's 0 V would brake it against the glider); at no torque the
-            # tension dipped below Table 7.5's 5 N while the pitch came up
+            # glider's pull reverses the drum (Figure 10.8's 0 V would brake it against the glider), and the tension
+            # stays above Table 7.5's 5 N while the pitch comes up
             i_turn = self.s.adaptive.turn_tension_n / w.tension_per_amp_n_per_a      # eq 3.24
             return (w.k_e_vs_per_rad * st.motor_speed_radps - w.resistance_ohm * i_turn, self.drives.storage(st, dt),
                     pitch)

@@ -1,6 +1,6 @@
 """The estimator and the controller in one process, on one executor: /winch/state goes from one to the
 other inside the process (Fast DDS's intra-process delivery), one inter-process hop less on the
-sensor -> command path (docs/perf/controller.md, seventh round).
+sensor -> command path (docs/perf/controller.md, thirteenth round: measured, not chosen for the profiles).
 
 The price is fault containment: a crash of either takes both down (the driver then goes neutral on the
 stale command, as for a controller crash). Parameters given with -p reach both nodes; a params file
