@@ -46,20 +46,19 @@ def test_a_silent_encoder_leaves_the_analog_readings_to_report():
     assert max(b - a for a, b in zip(times[:-1], times[1:], strict=True)) < 0.0081
 
 
+def _events_then_readings(event_after_s: float, reading_after_s: float, n: int = 4) -> int:
+    """n intervals of an encoder event event_after_s into it and an analog reading reading_after_s after that."""
+    clock, core, reports = rig()
+    for k in range(n):
+        clock.t += event_after_s
+        core.on_encoder(1000 + k, 1, 8.0, clock.t)
+        clock.t += reading_after_s
+        core.on_analog(ZERO, ZERO, BATTERY)
+    return len(reports)
+
+
 def test_an_analog_reading_late_in_an_events_interval_is_reported_too():
     """The documented price of the rule: a reading 7 ms after the event (more than 3/4 of the interval) carries
     fresh currents and is sent; one 1 ms after it is not."""
-    clock, core, reports = rig()
-    for k in range(4):
-        clock.t += 0.001
-        core.on_encoder(1000 + k, 1, 8.0, clock.t)
-        clock.t += 0.007
-        core.on_analog(ZERO, ZERO, BATTERY)
-    assert len(reports) == 8
-    clock, core, reports = rig()
-    for k in range(4):
-        clock.t += 0.007
-        core.on_encoder(1000 + k, 1, 8.0, clock.t)
-        clock.t += 0.001
-        core.on_analog(ZERO, ZERO, BATTERY)
-    assert len(reports) == 5    # the device's first analog reading, then one report per event
+    assert _events_then_readings(0.001, 0.007) == 8
+    assert _events_then_readings(0.007, 0.001) == 5    # the device's first analog reading, then one per event
